@@ -1,18 +1,37 @@
-// Benchmarks of graspeval::pipeline: candidates sampled, evaluated and ranked
-// per second on the 640x480 Kinect scene (loading, normals and the scene are
-// built once, outside the timing), and the evaluation alone on fixed poses.
-// Counters: candidates/s, peak RSS (MB).
+// Benchmarks of graspeval::pipeline on the 640x480 Kinect scene, loaded once
+// the way `graspeval rank --cloud` loads it (kNN normals, k = 30, towards the
+// viewpoint; occluding-contour normals; RANSAC support plane, 1 cm band, seed
+// 1). Loading, normals, the scene and the Evaluator are built outside the
+// timing.
+//
+//   BM_PipelineRankKinect/N/T      Rank() of N samples with T threads:
+//                                  sampling + evaluation + ranking.
+//   BM_PipelineRankKinectMarginal/T the marginal cost: each iteration times
+//                                  Rank(2000) and Rank(10000) and reports the
+//                                  slope (T(10000) - T(2000)) / 8000 as the
+//                                  iteration time; candidates/s = 1 / slope.
+//   BM_PipelineEvaluateKinect/T    evaluation alone of 2000 fixed poses.
+//
+// Counters: candidates/s; per Rank() call (means over iterations) the stage
+// times of RankSummary in ms (sampling_ms and evaluate_ms are wall times,
+// collision_ms and solve_ms thread times summed over threads), holding and
+// scored; peak RSS (MB) of the process so far.
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
+#include <algorithm>
+#include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "graspeval/collision/gripper.hpp"
 #include "graspeval/collision/scene.hpp"
 #include "graspeval/perception/io.hpp"
 #include "graspeval/perception/normals.hpp"
 #include "graspeval/perception/preprocess.hpp"
+#include "graspeval/pipeline/contour_normals.hpp"
 #include "graspeval/pipeline/evaluator.hpp"
 
 namespace {
@@ -21,6 +40,7 @@ using namespace graspeval;
 
 struct KinectScene {
   Cloud cloud;
+  Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
   std::optional<collision::SupportPlane> plane;
   std::unique_ptr<collision::Scene> scene;
 };
@@ -28,12 +48,22 @@ struct KinectScene {
 const KinectScene& Kinect() {
   static const KinectScene* s = [] {
     auto* k = new KinectScene;
-    k->cloud = perception::WithNormals(perception::ReadCloud(
-        std::string(GRASPEVAL_REALDATA_DIR) + "/clouds/scenes/pcl_milk_cartoon_all_small_clorox.pcd"));
-    const perception::PlaneResult p = perception::DetectDominantPlane(k->cloud);
+    k->cloud = perception::ReadCloud(std::string(GRASPEVAL_REALDATA_DIR) +
+                                     "/clouds/scenes/pcl_milk_cartoon_all_small_clorox.pcd");
+    if (k->cloud.viewpoint) k->viewpoint = *k->cloud.viewpoint;
+    perception::NormalOptions no;
+    no.method = perception::NormalMethod::kKnn;
+    no.k = 30;
+    if (k->cloud.organized()) no.viewpoint = k->viewpoint;
+    k->cloud = perception::WithNormals(k->cloud, no);
+    if (k->cloud.organized()) pipeline::CorrectContourNormals(&k->cloud, k->viewpoint);
+    perception::PlaneOptions po;
+    po.distance_threshold_m = 0.01;
+    po.seed = 1;
+    const perception::PlaneResult p = perception::DetectDominantPlane(k->cloud, po, k->viewpoint);
+    if (p.found) k->plane = collision::SupportPlane{p.normal.normalized(), -p.offset_m / p.normal.norm()};
     collision::SceneOptions so;
     so.build_octree = false;
-    if (p.found) k->plane = collision::SupportPlane{p.normal, -p.offset_m};
     so.support_plane = k->plane;
     k->scene = std::make_unique<collision::Scene>(collision::Scene::FromCloud(k->cloud, so));
     return k;
@@ -47,6 +77,14 @@ double PeakRssMb() {
   return u.ru_maxrss / 1024.0;
 }
 
+pipeline::Evaluator MakeEvaluator(const KinectScene& k, int threads) {
+  pipeline::EvaluatorOptions eo;
+  eo.num_threads = threads;
+  return pipeline::Evaluator(*k.scene, collision::GripperPreset("franka_panda"), k.cloud.points, k.cloud.normals, eo,
+                             k.viewpoint);
+}
+
+// As the command-line tool sets them.
 pipeline::RankOptions Options(int n, const KinectScene& k) {
   pipeline::RankOptions ro;
   ro.sampling.num_samples = n;
@@ -58,47 +96,105 @@ pipeline::RankOptions Options(int n, const KinectScene& k) {
   return ro;
 }
 
+struct StageSums {
+  double sampling_s = 0, evaluate_s = 0, collision_s = 0, solve_s = 0;
+  long candidates = 0, holding = 0, scored = 0;
+  void Add(const pipeline::RankSummary& s) {
+    sampling_s += s.sampling_s;
+    evaluate_s += s.evaluate_wall_s;
+    collision_s += s.collision_s;
+    solve_s += s.solve_s;
+    candidates += s.candidates;
+    holding += s.holding;
+    scored += s.scored;
+  }
+  void Report(benchmark::State& state, double calls) const {
+    state.counters["sampling_ms"] = 1e3 * sampling_s / calls;
+    state.counters["evaluate_ms"] = 1e3 * evaluate_s / calls;
+    state.counters["collision_ms"] = 1e3 * collision_s / calls;
+    state.counters["solve_ms"] = 1e3 * solve_s / calls;
+    state.counters["holding"] = static_cast<double>(holding) / calls;
+    state.counters["scored"] = static_cast<double>(scored) / calls;
+    state.counters["peak_rss_MB"] = PeakRssMb();
+  }
+};
+
 // End to end after loading: sampling + geometry + mechanics + ranking.
 void BM_PipelineRankKinect(benchmark::State& state) {
   const KinectScene& k = Kinect();
-  pipeline::EvaluatorOptions eo;
-  eo.num_threads = static_cast<int>(state.range(1));
-  const pipeline::Evaluator ev(*k.scene, collision::GripperPreset("franka_panda"), k.cloud.points, k.cloud.normals, eo);
+  const pipeline::Evaluator ev = MakeEvaluator(k, static_cast<int>(state.range(1)));
   const pipeline::RankOptions ro = Options(static_cast<int>(state.range(0)), k);
-  long candidates = 0, scored = 0, with_contacts = 0;
+  StageSums sums;
   for (auto _ : state) {
     const pipeline::RankResult r = ev.Rank(ro);
-    candidates += r.summary.candidates;
-    scored += r.summary.scored;
-    with_contacts += r.summary.with_contacts;
+    sums.Add(r.summary);
     benchmark::DoNotOptimize(r.grasps.data());
   }
-  state.counters["candidates/s"] = benchmark::Counter(static_cast<double>(candidates), benchmark::Counter::kIsRate);
-  state.counters["with_contacts"] = static_cast<double>(with_contacts) / state.iterations();
-  state.counters["scored"] = static_cast<double>(scored) / state.iterations();
+  state.counters["candidates/s"] = benchmark::Counter(static_cast<double>(sums.candidates), benchmark::Counter::kIsRate);
+  sums.Report(state, static_cast<double>(state.iterations()));
+}
+BENCHMARK(BM_PipelineRankKinect)
+    ->ArgNames({"samples", "threads"})
+    ->Args({2000, 1})
+    ->Args({2000, 2})
+    ->Args({10000, 2})
+    ->Args({40000, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The marginal cost per candidate: the slope between 2000 and 10000 samples,
+// which cancels the per-call fixed costs.
+void BM_PipelineRankKinectMarginal(benchmark::State& state) {
+  constexpr int kSmall = 2000, kLarge = 10000;
+  const KinectScene& k = Kinect();
+  const pipeline::Evaluator ev = MakeEvaluator(k, static_cast<int>(state.range(0)));
+  const pipeline::RankOptions small = Options(kSmall, k), large = Options(kLarge, k);
+  using Clock = std::chrono::steady_clock;
+  long extra = 0;
+  double fixed_s = 0.0;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    const pipeline::RankResult a = ev.Rank(small);
+    const auto t1 = Clock::now();
+    const pipeline::RankResult b = ev.Rank(large);
+    const auto t2 = Clock::now();
+    const double ta = std::chrono::duration<double>(t1 - t0).count(), tb = std::chrono::duration<double>(t2 - t1).count();
+    const long dn = static_cast<long>(b.summary.candidates) - a.summary.candidates;
+    // Intercept of the line through the two points: the fixed cost per call.
+    fixed_s += ta - (tb - ta) * a.summary.candidates / static_cast<double>(dn > 0 ? dn : 1);
+    extra += dn;
+    state.SetIterationTime(std::max(tb - ta, 1e-9));
+    benchmark::DoNotOptimize(a.grasps.data());
+    benchmark::DoNotOptimize(b.grasps.data());
+  }
+  state.counters["candidates/s"] = benchmark::Counter(static_cast<double>(extra), benchmark::Counter::kIsRate);
+  state.counters["fixed_ms"] = 1e3 * fixed_s / static_cast<double>(state.iterations());
   state.counters["peak_rss_MB"] = PeakRssMb();
 }
-BENCHMARK(BM_PipelineRankKinect)->Args({2000, 1})->Args({2000, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PipelineRankKinectMarginal)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime();
 
 // The evaluation alone, on poses sampled once.
 void BM_PipelineEvaluateKinect(benchmark::State& state) {
   const KinectScene& k = Kinect();
-  pipeline::EvaluatorOptions eo;
-  eo.num_threads = static_cast<int>(state.range(0));
-  const pipeline::Evaluator ev(*k.scene, collision::GripperPreset("franka_panda"), k.cloud.points, k.cloud.normals, eo);
+  const pipeline::Evaluator ev = MakeEvaluator(k, static_cast<int>(state.range(0)));
   pipeline::RankOptions ro = Options(2000, k);
   ro.keep_rejected = true;
   std::vector<Eigen::Matrix4d> poses;
   for (const auto& g : ev.Rank(ro).grasps) poses.push_back(g.X_BG);
-  long candidates = 0;
+  StageSums sums;
   for (auto _ : state) {
     const pipeline::RankResult r = ev.Evaluate(poses, 10, false);
-    candidates += r.summary.candidates;
+    sums.Add(r.summary);
     benchmark::DoNotOptimize(r.grasps.data());
   }
-  state.counters["candidates/s"] = benchmark::Counter(static_cast<double>(candidates), benchmark::Counter::kIsRate);
-  state.counters["peak_rss_MB"] = PeakRssMb();
+  state.counters["candidates/s"] = benchmark::Counter(static_cast<double>(sums.candidates), benchmark::Counter::kIsRate);
+  sums.Report(state, static_cast<double>(state.iterations()));
 }
-BENCHMARK(BM_PipelineEvaluateKinect)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PipelineEvaluateKinect)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
