@@ -113,6 +113,8 @@ struct AntipodalSampler::Index {
   static constexpr std::uint64_t kEmpty = ~0ull;
   std::vector<Slot> slots;
   std::uint64_t mask = 0;
+  // Bounds of the occupied cells, per axis (empty index: min > max).
+  std::int64_t cell_min[3] = {1, 1, 1}, cell_max[3] = {0, 0, 0};
 
   static std::uint64_t Key(std::int64_t x, std::int64_t y, std::int64_t z) {
     constexpr std::int64_t kOff = 1 << 20;
@@ -142,41 +144,6 @@ namespace {
 
 // Keeps cell coordinates within the 21-bit key fields for any cell >= 2 mm.
 constexpr double kMaxCoord = 1000.0;
-
-// The cells visited by one line search: a stamped open-addressing set (no
-// clearing between searches). Sized for at least twice the cells one search
-// can visit, so probing always ends.
-struct CellSet {
-  explicit CellSet(size_t max_cells) {
-    size_t size = 64;
-    while (size < 2 * max_cells) size *= 2;
-    keys.assign(size, 0);
-    stamps.assign(size, 0);
-    mask = size - 1;
-  }
-  std::vector<std::uint64_t> keys;
-  std::vector<std::uint32_t> stamps;
-  std::uint64_t mask = 0;
-  std::uint32_t stamp = 0;
-  /// Starts an empty set.
-  void Clear() {
-    if (++stamp == 0) {
-      std::fill(stamps.begin(), stamps.end(), 0u);
-      stamp = 1;
-    }
-  }
-  /// False when `key` is already in the set.
-  bool Insert(std::uint64_t key) {
-    for (std::uint64_t h = AntipodalSampler::Index::Hash(key) & mask;; h = (h + 1) & mask) {
-      if (stamps[h] != stamp) {
-        stamps[h] = stamp;
-        keys[h] = key;
-        return true;
-      }
-      if (keys[h] == key) return false;
-    }
-  }
-};
 
 void RequireIndexFields(const SamplingOptions& o) {
   Require(o.line_radius_m >= 0.001 && o.line_radius_m <= 0.1, "line_radius_m must be in [0.001, 0.1]");
@@ -222,6 +189,12 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals, const
     index->original[k] = i;
     cells += (k == 0 || keyed[k].first != keyed[k - 1].first);
   }
+  for (size_t k = 0; k < m; ++k)
+    for (int a = 0; a < 3; ++a) {
+      const std::int64_t c = static_cast<std::int64_t>(std::floor(index->position[k][a] * index->inv_cell));
+      if (k == 0 || c < index->cell_min[a]) index->cell_min[a] = c;
+      if (k == 0 || c > index->cell_max[a]) index->cell_max[a] = c;
+    }
   size_t capacity = 16;
   while (capacity < 2 * cells) capacity *= 2;
   index->slots.assign(capacity, Index::Slot{});
@@ -266,13 +239,14 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
   const int angles = options.num_approach_angles;
   const long max_pairs = 4L * ((options.num_samples + angles - 1) / angles) + 16;
   out.reserve(static_cast<size_t>(options.num_samples));
-  // Sample points along the line, r/2 apart; the cells within 1.12 r of each
-  // (cells are 2 r wide) cover every point within r of the line.
-  const int steps = static_cast<int>(std::ceil((options.max_width_m - options.min_width_m) / (0.5 * r))) + 1;
+  // Sample points along the line, r apart; the cells within 1.12 r of each
+  // (cells are 2 r wide) cover every point within r of the line: such a point
+  // is within sqrt(r^2 + (r/2)^2) = 1.118 r of the nearest sample.
+  const int steps = static_cast<int>(std::ceil((options.max_width_m - options.min_width_m) / r)) + 1;
 
   // Pair k depends only on (seed, k): blocks of pairs are searched in parallel
   // and then used in k order, so the candidates do not depend on num_threads.
-  auto find_pair = [&](long k, CellSet& seen) -> std::pair<int, int> {
+  auto find_pair = [&](long k) -> std::pair<int, int> {
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     std::mt19937_64 rng(DeriveSeed(seed, static_cast<std::uint64_t>(k)));
     std::uniform_int_distribution<size_t> pick(0, m - 1);
@@ -288,28 +262,35 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
       const Eigen::Vector3d e1 = n_p.unitOrthogonal(), e2 = n_p.cross(e1);
       const Eigen::Vector3d n =
           (std::cos(alpha) * n_p - std::sin(alpha) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2)).normalized();
-      // Walk the line from p outwards, scanning each cell once (a small
-      // stamped hash set per thread); stop once every point nearer than the
-      // best found so far has been seen: a point at distance a along the line
-      // lies in the cells of the step nearest a.
-      seen.Clear();
+      // Walk the line from p outwards. The cell boxes of successive samples
+      // move monotonically along each axis, so a cell met before lies in the
+      // previous box: skipping those scans each cell once without a set. The
+      // walk stops once every point nearer than the best found so far has
+      // been seen (a point at distance a along the line lies in the box of the
+      // sample nearest a), and when the box has left the index's bounds (the
+      // line never comes back into a box).
       const double half = 1.12 * r;
       double best_along = std::numeric_limits<double>::infinity();
       size_t best_q = m;
+      std::int64_t px0 = 1, px1 = 0, py0 = 1, py1 = 0, pz0 = 1, pz1 = 0;   // previous box (empty)
       for (int step = 0; step < steps; ++step) {
-        const double t = std::min(options.min_width_m + 0.5 * r * step, options.max_width_m);
+        const double t = std::min(options.min_width_m + r * step, options.max_width_m);
         if (t > best_along + 0.5 * r) break;
         const Eigen::Vector3d c = p - t * n;
         const Eigen::Vector3d lo = (c.array() - half) * x.inv_cell, hi = (c.array() + half) * x.inv_cell;
         const std::int64_t x0 = static_cast<std::int64_t>(std::floor(lo.x())), x1 = static_cast<std::int64_t>(std::floor(hi.x()));
         const std::int64_t y0 = static_cast<std::int64_t>(std::floor(lo.y())), y1 = static_cast<std::int64_t>(std::floor(hi.y()));
         const std::int64_t z0 = static_cast<std::int64_t>(std::floor(lo.z())), z1 = static_cast<std::int64_t>(std::floor(hi.z()));
-        for (std::int64_t cx = x0; cx <= x1; ++cx)
-          for (std::int64_t cy = y0; cy <= y1; ++cy)
+        if (x0 > x.cell_max[0] || x1 < x.cell_min[0] || y0 > x.cell_max[1] || y1 < x.cell_min[1] ||
+            z0 > x.cell_max[2] || z1 < x.cell_min[2])
+          break;
+        for (std::int64_t cx = x0; cx <= x1; ++cx) {
+          const bool in_x = cx >= px0 && cx <= px1;
+          for (std::int64_t cy = y0; cy <= y1; ++cy) {
+            const bool in_xy = in_x && cy >= py0 && cy <= py1;
             for (std::int64_t cz = z0; cz <= z1; ++cz) {
-              const std::uint64_t key = Index::Key(cx, cy, cz);
-              if (!seen.Insert(key)) continue;
-              const Index::Slot* slot = x.Find(key);
+              if (in_xy && cz >= pz0 && cz <= pz1) continue;
+              const Index::Slot* slot = x.Find(Index::Key(cx, cy, cz));
               if (!slot) continue;
               for (int s = slot->begin; s < slot->end; ++s) {
                 const Eigen::Vector3d d = x.position[static_cast<size_t>(s)] - p;
@@ -325,6 +306,9 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
                 best_q = static_cast<size_t>(s);
               }
             }
+          }
+        }
+        px0 = x0, px1 = x1, py0 = y0, py1 = y1, pz0 = z0, pz1 = z1;
       }
       if (best_q < m) return {static_cast<int>(ip), static_cast<int>(best_q)};
     }
@@ -333,7 +317,6 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
 
   const int threads = std::max(1, options.num_threads);
   std::vector<std::pair<int, int>> pairs;
-  std::vector<CellSet> scratch(static_cast<size_t>(threads), CellSet(8 * static_cast<size_t>(steps)));
   // Phases of pairs [k0, k1): the first sized for the pairs needed, the next
   // ones from the yield seen so far (sizes depend on results only, not threads).
   long k0 = 0;
@@ -344,7 +327,7 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
     const long k1 = std::min(max_pairs, k0 + std::max(want, 16L));
     pairs.assign(static_cast<size_t>(k1 - k0), {-1, -1});
     auto work = [&](int t) {
-      for (long k = k0 + t; k < k1; k += threads) pairs[static_cast<size_t>(k - k0)] = find_pair(k, scratch[static_cast<size_t>(t)]);
+      for (long k = k0 + t; k < k1; k += threads) pairs[static_cast<size_t>(k - k0)] = find_pair(k);
     };
     std::vector<std::thread> pool;
     for (int t = 1; t < threads && t < k1 - k0; ++t) pool.emplace_back(work, t);
