@@ -1,14 +1,23 @@
 // Benchmarks of graspeval::perception, each against PCL's own estimator in
 // the same run. Counters: peak_rss_delta_MB (peak resident memory added by one
-// call, via /proc/self/clear_refs + VmHWM; -1 where the kernel refuses) and
-// median_err_deg (median angle to the analytic normals of synthetic shapes,
-// sign ignored, so PCL's viewpoint-only orientation is not penalised).
+// call, via /proc/self/clear_refs + VmHWM after returning freed heap to the
+// kernel; -1 where the kernel refuses) and median angle errors in degrees to
+// the analytic normals of synthetic shapes (sign ignored, so PCL's
+// viewpoint-only orientation is not penalised): err_deg_* for the rendered
+// 640 x 480 scene (organized) and for clean and 1 mm-noise spheres and
+// cylinders (kNN).
+//
+// Reproduce: graspeval_bench --benchmark_filter='BM_(Organized|Knn30|ReadPcd)_'
 #include <benchmark/benchmark.h>
 
+#include <malloc.h>
+
 #include <fstream>
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "graspeval/perception/perception.hpp"
 #include "perception/reference.hpp"
@@ -37,6 +46,9 @@ long StatusKb(const char* key) {
 // The mark is updated lazily by the kernel, so this is a lower bound; -1 when
 // the reset is refused.
 double PeakDeltaMb(const std::function<void()>& fn) {
+  // Freed heap pages kept by the allocator would otherwise be reused without
+  // raising the resident size, hiding the call's own allocations.
+  malloc_trim(0);
   std::ofstream clear("/proc/self/clear_refs");
   clear << "5";
   clear.close();
@@ -69,25 +81,47 @@ const Scene& GetScene() {
 struct Synthetic {
   Cloud rendered;  // 640 x 480 sphere in front of a tilted plane
   Eigen::Matrix3Xd rendered_truth;
-  test::Shape clean, noisy;
+  test::Shape sphere_clean, sphere_noisy, cylinder_clean, cylinder_noisy;
+  std::vector<int> cylinder_interior;  // away from the open rims
 };
 
 const Synthetic& GetSynthetic() {
   static const Synthetic syn = [] {
     Synthetic s;
     s.rendered = test::RenderScene(640, 480, &s.rendered_truth);
-    s.clean = test::Sphere(20000, 0.05, Eigen::Vector3d(0, 0, 0.6), 0.0);
-    s.noisy = test::Sphere(20000, 0.05, Eigen::Vector3d(0, 0, 0.6), 0.001);
+    s.sphere_clean = test::Sphere(20000, 0.05, Eigen::Vector3d(0, 0, 0.6), 0.0);
+    s.sphere_noisy = test::Sphere(20000, 0.05, Eigen::Vector3d(0, 0, 0.6), 0.001);
+    s.cylinder_clean = test::Cylinder(120, 180, 0.03, 0.12, Eigen::Vector3d(0.1, 0, 0.5));
+    s.cylinder_noisy = test::Cylinder(120, 180, 0.03, 0.12, Eigen::Vector3d(0.1, 0, 0.5), 0.001);
+    for (Eigen::Index i = 0; i < s.cylinder_clean.cloud.size(); ++i)
+      if (std::abs(s.cylinder_clean.cloud.points(2, i) - 0.5) < 0.04) s.cylinder_interior.push_back(int(i));
     return s;
   }();
   return syn;
 }
 
-double MedianErr(const Eigen::Matrix3Xd& est, const Eigen::Matrix3Xd& truth) {
+// Median unsigned angle error over the columns of `subset` (all when empty) that have a normal.
+double MedianErr(const Eigen::Matrix3Xd& est, const Eigen::Matrix3Xd& truth, const std::vector<int>& subset = {}) {
   std::vector<int> use;
-  for (Eigen::Index i = 0; i < est.cols(); ++i)
-    if (est.col(i).allFinite()) use.push_back(int(i));
+  if (subset.empty()) {
+    for (Eigen::Index i = 0; i < est.cols(); ++i)
+      if (est.col(i).allFinite()) use.push_back(int(i));
+  } else {
+    for (int i : subset)
+      if (est.col(i).allFinite()) use.push_back(i);
+  }
   return test::Median(test::AngleErrorsDeg(est, truth, true, use));
+}
+
+// The kNN accuracy counters, for any estimator mapping a cloud to normals.
+void KnnAccuracy(benchmark::State& state, const std::function<Eigen::Matrix3Xd(const Cloud&)>& estimate) {
+  const Synthetic& s = GetSynthetic();
+  state.counters["err_deg_sphere_clean"] = MedianErr(estimate(s.sphere_clean.cloud), s.sphere_clean.true_normals);
+  state.counters["err_deg_sphere_1mm"] = MedianErr(estimate(s.sphere_noisy.cloud), s.sphere_noisy.true_normals);
+  state.counters["err_deg_cyl_clean"] =
+      MedianErr(estimate(s.cylinder_clean.cloud), s.cylinder_clean.true_normals, s.cylinder_interior);
+  state.counters["err_deg_cyl_1mm"] =
+      MedianErr(estimate(s.cylinder_noisy.cloud), s.cylinder_noisy.true_normals, s.cylinder_interior);
 }
 
 NormalOptions Ours(NormalMethod m) {
@@ -106,7 +140,7 @@ void BM_Organized_Ours(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(EstimateNormals(c, o));
   const Synthetic& s = GetSynthetic();
   state.counters["peak_rss_delta_MB"] = mem;
-  state.counters["median_err_deg"] = MedianErr(EstimateNormals(s.rendered, o).normals, s.rendered_truth);
+  state.counters["err_deg_rendered"] = MedianErr(EstimateNormals(s.rendered, o).normals, s.rendered_truth);
   state.counters["valid"] = double(EstimateNormals(c, o).num_valid);
 }
 
@@ -121,7 +155,7 @@ void PclIntegral(benchmark::State& state, internal::PclReference::IntegralMethod
   internal::PclReference syn(s.rendered);
   syn.RunIntegral(method);
   state.counters["peak_rss_delta_MB"] = mem;
-  state.counters["median_err_deg"] = MedianErr(syn.Normals(), s.rendered_truth);
+  state.counters["err_deg_rendered"] = MedianErr(syn.Normals(), s.rendered_truth);
   state.counters["valid"] = double(valid);
 }
 
@@ -137,25 +171,22 @@ void BM_Knn30_Ours(benchmark::State& state) {
   const NormalOptions o = Ours(NormalMethod::kKnn);
   const double mem = PeakDeltaMb([&] { benchmark::DoNotOptimize(EstimateNormals(c, o)); });
   for (auto _ : state) benchmark::DoNotOptimize(EstimateNormals(c, o));
-  const Synthetic& s = GetSynthetic();
   state.counters["peak_rss_delta_MB"] = mem;
   state.counters["points"] = double(c.size());
-  state.counters["median_err_deg_clean"] = MedianErr(EstimateNormals(s.clean.cloud, o).normals, s.clean.true_normals);
-  state.counters["median_err_deg_noisy"] = MedianErr(EstimateNormals(s.noisy.cloud, o).normals, s.noisy.true_normals);
+  KnnAccuracy(state, [&](const Cloud& cloud) { return EstimateNormals(cloud, o).normals; });
 }
 
 void BM_Knn30_PclNormalEstimationOMP(benchmark::State& state) {
   internal::PclReference ref(GetScene().finite);
   const double mem = PeakDeltaMb([&] { ref.RunKnn(30, 2); });
   for (auto _ : state) ref.RunKnn(30, 2);
-  const Synthetic& s = GetSynthetic();
-  internal::PclReference clean(s.clean.cloud), noisy(s.noisy.cloud);
-  clean.RunKnn(30, 2);
-  noisy.RunKnn(30, 2);
   state.counters["peak_rss_delta_MB"] = mem;
   state.counters["points"] = double(GetScene().finite.size());
-  state.counters["median_err_deg_clean"] = MedianErr(clean.Normals(), s.clean.true_normals);
-  state.counters["median_err_deg_noisy"] = MedianErr(noisy.Normals(), s.noisy.true_normals);
+  KnnAccuracy(state, [](const Cloud& cloud) {
+    internal::PclReference pcl(cloud);
+    pcl.RunKnn(30, 2);
+    return pcl.Normals();
+  });
 }
 
 void BM_ReadPcd_BinaryCompressed640x480(benchmark::State& state) {

@@ -34,9 +34,13 @@ inline Shape Sphere(int n, double r, const Eigen::Vector3d& c, double sigma, uns
   return s;
 }
 
-/// Open cylinder (side only) along z, radius r, height h, centred at c.
-inline Shape Cylinder(int rings, int per_ring, double r, double h, const Eigen::Vector3d& c) {
+/// Open cylinder (side only) along z, radius r, height h, centred at c, Gaussian
+/// noise sigma along the radius.
+inline Shape Cylinder(int rings, int per_ring, double r, double h, const Eigen::Vector3d& c,
+                      double sigma = 0.0, unsigned seed = 7) {
   Shape s;
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
   const int n = rings * per_ring;
   s.cloud.points.resize(3, n);
   s.true_normals.resize(3, n);
@@ -46,7 +50,7 @@ inline Shape Cylinder(int rings, int per_ring, double r, double h, const Eigen::
       const double t = 2 * M_PI * (b + 0.5 * (a % 2)) / per_ring;
       const Eigen::Vector3d d(std::cos(t), std::sin(t), 0);
       s.true_normals.col(i) = d;
-      s.cloud.points.col(i) = c + r * d + Eigen::Vector3d(0, 0, h * (double(a) / (rings - 1) - 0.5));
+      s.cloud.points.col(i) = c + (r + sigma * noise(rng)) * d + Eigen::Vector3d(0, 0, h * (double(a) / (rings - 1) - 0.5));
     }
   return s;
 }
