@@ -124,18 +124,18 @@ void KnnAccuracy(benchmark::State& state, const std::function<Eigen::Matrix3Xd(c
       MedianErr(estimate(s.cylinder_noisy.cloud), s.cylinder_noisy.true_normals, s.cylinder_interior);
 }
 
-NormalOptions Ours(NormalMethod m) {
+NormalOptions Ours(NormalMethod m, int threads) {
   NormalOptions o;
   o.method = m;
   o.k = 30;
-  o.num_threads = 2;
+  o.num_threads = threads;
   o.orientation = NormalOrientation::kViewpoint;
   return o;
 }
 
 void BM_Organized_Ours(benchmark::State& state) {
   const Cloud& c = GetScene().organized;
-  const NormalOptions o = Ours(NormalMethod::kOrganized);
+  const NormalOptions o = Ours(NormalMethod::kOrganized, int(state.range(0)));
   const double mem = PeakDeltaMb([&] { benchmark::DoNotOptimize(EstimateNormals(c, o)); });
   for (auto _ : state) benchmark::DoNotOptimize(EstimateNormals(c, o));
   const Synthetic& s = GetSynthetic();
@@ -168,7 +168,7 @@ void BM_Organized_PclCovarianceMatrix(benchmark::State& state) {
 
 void BM_Knn30_Ours(benchmark::State& state) {
   const Cloud& c = GetScene().finite;
-  const NormalOptions o = Ours(NormalMethod::kKnn);
+  const NormalOptions o = Ours(NormalMethod::kKnn, int(state.range(0)));
   const double mem = PeakDeltaMb([&] { benchmark::DoNotOptimize(EstimateNormals(c, o)); });
   for (auto _ : state) benchmark::DoNotOptimize(EstimateNormals(c, o));
   state.counters["peak_rss_delta_MB"] = mem;
@@ -200,10 +200,10 @@ void BM_ReadPcd_PclLoadPcdFile640x480(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(internal::PclLoadPcd(path, &c));
 }
 
-BENCHMARK(BM_Organized_Ours)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Organized_Ours)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Organized_PclAverage3dGradient)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Organized_PclCovarianceMatrix)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Knn30_Ours)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Knn30_Ours)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Knn30_PclNormalEstimationOMP)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_ReadPcd_BinaryCompressed640x480)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_ReadPcd_PclLoadPcdFile640x480)->Unit(benchmark::kMillisecond)->UseRealTime();

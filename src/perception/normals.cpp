@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <optional>
 #include <queue>
 #include <stdexcept>
 #include <vector>
@@ -77,107 +79,171 @@ Bounds FiniteBounds(const Eigen::Ref<const Eigen::Matrix3Xd>& points) {
   return b;
 }
 
-// Integral images of (count, x, y, z, xx, xy, xz, yy, yz, zz), coordinates
-// relative to `ref`, (H+1) x (W+1) cells of 10 doubles.
-class IntegralImage {
+// Organized normals with sliding window sums instead of whole-image integral
+// images: each band of rows keeps, per column, the sums over the window's rows
+// (count, x, y, z and the six second moments), over the rows below the pixel
+// and over the rows above it; a prefix along the row then gives every box in
+// O(1). The working set is a few rows, so the pass stays in cache, runs in
+// parallel over bands, and the sums stay small (better conditioned than
+// whole-image integrals).
+class OrganizedKernel {
  public:
-  static constexpr int kChannels = 10;
-  IntegralImage(const Eigen::Ref<const Eigen::Matrix3Xd>& points, int width, int height, const Eigen::Vector3d& ref)
-      : w_(width), h_(height), data_(std::size_t(width + 1) * std::size_t(height + 1) * kChannels, 0.0) {
-    for (int v = 0; v < height; ++v) {
-      double row[kChannels] = {0};
-      double* above = &data_[Index(v, 0)];
-      double* cur = &data_[Index(v + 1, 0)];
-      for (int c = 0; c < kChannels; ++c) cur[c] = 0;
-      for (int u = 0; u < width; ++u) {
-        const Eigen::Index i = Eigen::Index(v) * width + u;
-        const double x = points(0, i), y = points(1, i), z = points(2, i);
-        if (std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) {
-          const double a = x - ref.x(), b = y - ref.y(), c = z - ref.z();
-          row[0] += 1; row[1] += a; row[2] += b; row[3] += c;
-          row[4] += a * a; row[5] += a * b; row[6] += a * c; row[7] += b * b; row[8] += b * c; row[9] += c * c;
-        }
-        double* dst = cur + std::size_t(u + 1) * kChannels;
-        const double* up = above + std::size_t(u + 1) * kChannels;
-        for (int k = 0; k < kChannels; ++k) dst[k] = up[k] + row[k];
-      }
-    }
+  static constexpr int kFull = 0;    // 10 channels: count, x, y, z, xx, xy, xz, yy, yz, zz
+  static constexpr int kBelow = 10;  // 4 channels over rows v+1 .. v+r
+  static constexpr int kAbove = 14;  // 4 channels over rows v-r .. v-1
+  static constexpr int kChannels = 18;
+
+  OrganizedKernel(const Cloud& cloud, const NormalOptions& o, const Eigen::Vector3d& ref,
+                  const std::optional<Eigen::Vector3d>& flip_towards, NormalResult* res)
+      : p_(cloud.points.data()), w_(cloud.width), h_(cloud.height), r_(o.organized_window_px),
+        ratio_(o.max_depth_change_ratio), ref_(ref), flip_(flip_towards), res_(res) {
+    min_side_ = std::max(1, r_ * (2 * r_ + 1) / 4);
   }
-  // Sums over the inclusive pixel box [u0, u1] x [v0, v1] (clipped), first `channels` channels.
-  void Box(int u0, int v0, int u1, int v1, int channels, double* out) const {
-    u0 = std::max(u0, 0); v0 = std::max(v0, 0); u1 = std::min(u1, w_ - 1); v1 = std::min(v1, h_ - 1);
-    if (u0 > u1 || v0 > v1) { for (int k = 0; k < channels; ++k) out[k] = 0; return; }
-    const double* a = &data_[Index(v1 + 1, u1 + 1)];
-    const double* b = &data_[Index(v0, u1 + 1)];
-    const double* c = &data_[Index(v1 + 1, u0)];
-    const double* d = &data_[Index(v0, u0)];
-    for (int k = 0; k < channels; ++k) out[k] = a[k] - b[k] - c[k] + d[k];
+
+  // Rows [v0, v1); returns the number of pixels given a normal.
+  Eigen::Index RunBand(int v0, int v1) const {
+    std::vector<double> col(std::size_t(w_) * kChannels, 0.0), pre(std::size_t(w_ + 1) * kChannels, 0.0);
+    for (int y = std::max(0, v0 - r_); y <= std::min(h_ - 1, v0 + r_); ++y) {
+      if (y > v0) AddRow<true, true, false>(y, 1.0, &col);
+      else if (y < v0) AddRow<true, false, true>(y, 1.0, &col);
+      else AddRow<true, false, false>(y, 1.0, &col);
+    }
+    Eigen::Index valid = 0;
+    for (int v = v0; v < v1; ++v) {
+      for (int c = 0; c < kChannels; ++c) pre[std::size_t(c)] = 0.0;
+      for (int u = 0; u < w_; ++u) {
+        const double* src = &col[std::size_t(u) * kChannels];
+        const double* a = &pre[std::size_t(u) * kChannels];
+        double* b = &pre[std::size_t(u + 1) * kChannels];
+        for (int c = 0; c < kChannels; ++c) b[c] = a[c] + src[c];
+      }
+      for (int u = 0; u < w_; ++u) valid += Pixel(u, v, pre.data());
+      // Slide the windows down one row.
+      if (v + 1 >= v1) break;  // the band's last row: no slide needed
+      if (v + r_ + 1 < h_) AddRow<true, true, false>(v + r_ + 1, 1.0, &col);
+      if (v - r_ >= 0) AddRow<true, false, true>(v - r_, -1.0, &col);
+      AddRow<false, true, false>(v + 1, -1.0, &col);  // row v + 1 leaves "below"...
+      AddRow<false, false, true>(v, 1.0, &col);       // ...and row v joins "above"
+    }
+    return valid;
   }
 
  private:
-  std::size_t Index(int row, int col) const { return (std::size_t(row) * std::size_t(w_ + 1) + std::size_t(col)) * kChannels; }
-  int w_, h_;
-  std::vector<double> data_;
+  // col[u][group] += sign * moments of pixel (u, y) for the groups selected: the
+  // full window (10 channels), below and above (4 each).
+  template <bool kAddFull, bool kAddBelow, bool kAddAbove>
+  void AddRow(int y, double sign, std::vector<double>* col) const {
+    const double* row = p_ + std::size_t(y) * std::size_t(w_) * 3;
+    double* dst = col->data();
+    const double rx = ref_.x(), ry = ref_.y(), rz = ref_.z();
+    for (int u = 0; u < w_; ++u, row += 3, dst += kChannels) {
+      const double x = row[0], yy = row[1], z = row[2];
+      if (!(std::isfinite(x) && std::isfinite(yy) && std::isfinite(z))) continue;
+      const double a = x - rx, b = yy - ry, c = z - rz;
+      const double sa = sign * a, sb = sign * b, sc = sign * c;
+      if (kAddFull) {
+        dst[kFull] += sign; dst[kFull + 1] += sa; dst[kFull + 2] += sb; dst[kFull + 3] += sc;
+        dst[kFull + 4] += sa * a; dst[kFull + 5] += sa * b; dst[kFull + 6] += sa * c;
+        dst[kFull + 7] += sb * b; dst[kFull + 8] += sb * c; dst[kFull + 9] += sc * c;
+      }
+      if (kAddBelow) { dst[kBelow] += sign; dst[kBelow + 1] += sa; dst[kBelow + 2] += sb; dst[kBelow + 3] += sc; }
+      if (kAddAbove) { dst[kAbove] += sign; dst[kAbove + 1] += sa; dst[kAbove + 2] += sb; dst[kAbove + 3] += sc; }
+    }
+  }
+
+  // Writes the normal and curvature of pixel (u, v) (NaN when none); returns 1 when given.
+  inline __attribute__((always_inline)) int Pixel(int u, int v, const double* pre) const {
+    const std::size_t i = std::size_t(v) * std::size_t(w_) + std::size_t(u);
+    double* n_out = res_->normals.data() + 3 * i;
+    double& curv_out = res_->curvature.data()[i];
+    n_out[0] = n_out[1] = n_out[2] = curv_out = kNaN;
+    const Eigen::Vector3d p(p_[3 * i], p_[3 * i + 1], p_[3 * i + 2]);
+    if (!FinitePoint(p)) return 0;
+    const Eigen::Vector3d pr = p - ref_;
+    const double depth = std::abs(p.z()) > 0 ? std::abs(p.z()) : p.norm();
+    const double tol = ratio_ * depth;
+    const int lo = std::max(0, u - r_), hi = std::min(w_ - 1, u + r_);
+    const double* p_lo = pre + std::size_t(lo) * kChannels;
+    const double* p_hi = pre + std::size_t(hi + 1) * kChannels;
+    const double* p_u = pre + std::size_t(u) * kChannels;
+    const double* p_u1 = pre + std::size_t(u + 1) * kChannels;
+    double s[4][4];  // right, left, below, above: count, x, y, z
+    for (int c = 0; c < 4; ++c) {
+      s[0][c] = p_hi[kFull + c] - p_u1[kFull + c];
+      s[1][c] = p_u[kFull + c] - p_lo[kFull + c];
+      s[2][c] = p_hi[kBelow + c] - p_lo[kBelow + c];
+      s[3][c] = p_hi[kAbove + c] - p_lo[kAbove + c];
+    }
+    // Divisions are the cost here, so every test and direction is scaled by the
+    // (positive) counts instead: mean_b - pr ~ s_b - c_b pr, and
+    // mean_0 - mean_1 ~ c_1 s_0 - c_0 s_1.
+    const double prc[3] = {pr.x(), pr.y(), pr.z()};
+    bool ok[4];
+    for (int b = 0; b < 4; ++b)
+      ok[b] = s[b][0] >= min_side_ - 0.5 && std::abs(s[b][3] - prc[2] * s[b][0]) <= tol * s[b][0];
+    double tu[3], tv[3];
+    if (!Tangent(s[0], s[1], ok[0], ok[1], prc, tu) || !Tangent(s[2], s[3], ok[2], ok[3], prc, tv)) return 0;
+    Eigen::Vector3d n(tu[1] * tv[2] - tu[2] * tv[1], tu[2] * tv[0] - tu[0] * tv[2], tu[0] * tv[1] - tu[1] * tv[0]);
+    const double len2 = n.squaredNorm();
+    if (!(len2 > 0) || !std::isfinite(len2)) return 0;
+    n *= 1.0 / std::sqrt(len2);
+    if (flip_ && n.dot(*flip_ - p) < 0) n = -n;
+    double all[10];
+    for (int c = 0; c < 10; ++c) all[c] = p_hi[kFull + c] - p_lo[kFull + c];
+    // Surface variation n' C n / tr C with C = S2 / c - s s' / c^2, times c^2 above and below.
+    const double cnt = all[0];
+    const Eigen::Vector3d sum(all[1], all[2], all[3]);
+    Eigen::Matrix3d s2;
+    s2 << all[4], all[5], all[6], all[5], all[7], all[8], all[6], all[8], all[9];
+    const double ns = n.dot(sum);
+    const double num = cnt * n.dot(s2 * n) - ns * ns;
+    const double den = cnt * s2.trace() - sum.squaredNorm();
+    n_out[0] = n.x(); n_out[1] = n.y(); n_out[2] = n.z();
+    curv_out = den > 0 ? std::clamp(num / den, 0.0, 1.0 / 3.0) : 0.0;
+    return 1;
+  }
+
+  // Direction from box a's mean to box b's (both usable), or from the pixel to the one usable, scaled by counts.
+  static bool Tangent(const double* sa, const double* sb, bool ok_a, bool ok_b, const double* pr, double* t) {
+    if (ok_a && ok_b) {
+      for (int c = 0; c < 3; ++c) t[c] = sb[0] * sa[c + 1] - sa[0] * sb[c + 1];
+    } else if (ok_a) {
+      for (int c = 0; c < 3; ++c) t[c] = sa[c + 1] - sa[0] * pr[c];
+    } else if (ok_b) {
+      for (int c = 0; c < 3; ++c) t[c] = sb[0] * pr[c] - sb[c + 1];
+    } else {
+      return false;
+    }
+    return true;
+  }
+
+  const double* p_;
+  int w_, h_, r_, min_side_ = 1;
+  double ratio_;
+  Eigen::Vector3d ref_;
+  std::optional<Eigen::Vector3d> flip_;
+  NormalResult* res_;
 };
 
-void OrganizedNormals(const Cloud& cloud, const NormalOptions& o, NormalResult* res) {
-  const int w = cloud.width, h = cloud.height, r = o.organized_window_px;
+// Fills res->normals / curvature (already sized, any contents) for every pixel and
+// res->num_valid; flips towards *flip_towards in the same pass when given.
+void OrganizedNormals(const Cloud& cloud, const NormalOptions& o, const std::optional<Eigen::Vector3d>& flip_towards,
+                      NormalResult* res) {
+  const int h = cloud.height;
   Eigen::Vector3d ref = Eigen::Vector3d::Zero();
   for (Eigen::Index i = 0; i < cloud.size(); ++i)
     if (FinitePoint(cloud.points.col(i))) { ref = cloud.points.col(i); break; }
-  const IntegralImage ii(cloud.points, w, h, ref);
-  const int side_area = r * (2 * r + 1);
-  const int min_side = std::max(1, side_area / 4);
-  const double ratio = o.max_depth_change_ratio;
-#pragma omp parallel for schedule(static) num_threads(Threads(o.num_threads))
-  for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u) {
-      const Eigen::Index i = Eigen::Index(v) * w + u;
-      const Eigen::Vector3d p = cloud.points.col(i);
-      if (!FinitePoint(p)) continue;
-      const Eigen::Vector3d pr = p - ref;
-      const double depth = std::abs(p.z()) > 0 ? std::abs(p.z()) : p.norm();
-      const double tol = ratio * depth;
-      double s[4][4];
-      ii.Box(u + 1, v - r, u + r, v + r, 4, s[0]);  // right
-      ii.Box(u - r, v - r, u - 1, v + r, 4, s[1]);  // left
-      ii.Box(u - r, v + 1, u + r, v + r, 4, s[2]);  // below
-      ii.Box(u - r, v - r, u + r, v - 1, 4, s[3]);  // above
-      Eigen::Vector3d mean[4];
-      bool ok[4];
-      for (int b = 0; b < 4; ++b) {
-        ok[b] = s[b][0] >= min_side;
-        if (ok[b]) {
-          mean[b] = Eigen::Vector3d(s[b][1], s[b][2], s[b][3]) / s[b][0];
-          ok[b] = std::abs(mean[b].z() - pr.z()) <= tol;
-        }
-      }
-      Eigen::Vector3d tu, tv;
-      if (ok[0] && ok[1]) tu = mean[0] - mean[1];
-      else if (ok[0]) tu = mean[0] - pr;
-      else if (ok[1]) tu = pr - mean[1];
-      else continue;
-      if (ok[2] && ok[3]) tv = mean[2] - mean[3];
-      else if (ok[2]) tv = mean[2] - pr;
-      else if (ok[3]) tv = pr - mean[3];
-      else continue;
-      Eigen::Vector3d n = tu.cross(tv);
-      const double len = n.norm();
-      if (!(len > 0) || !std::isfinite(len)) continue;
-      n /= len;
-      double all[IntegralImage::kChannels];
-      ii.Box(u - r, v - r, u + r, v + r, IntegralImage::kChannels, all);
-      const double cnt = all[0];
-      const Eigen::Vector3d m(all[1] / cnt, all[2] / cnt, all[3] / cnt);
-      Eigen::Matrix3d cov;
-      cov << all[4], all[5], all[6], all[5], all[7], all[8], all[6], all[8], all[9];
-      cov = cov / cnt - m * m.transpose();
-      const double tr = cov.trace();
-      res->normals.col(i) = n;
-      // n^T C n approximates the smallest eigenvalue when n is the surface normal.
-      res->curvature[i] = tr > 0 ? std::clamp(n.dot(cov * n) / tr, 0.0, 1.0 / 3.0) : 0.0;
-    }
+  const OrganizedKernel kernel(cloud, o, ref, flip_towards, res);
+  const int threads = Threads(o.num_threads);
+  // A few bands per thread balance a loaded machine; each band re-reads 2 r + 1 rows.
+  const int bands = std::max(1, std::min(h / std::max(1, 2 * o.organized_window_px + 1), threads == 1 ? 1 : 4 * threads));
+  Eigen::Index valid = 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : valid)
+  for (int b = 0; b < bands; ++b) {
+    const int v0 = int(std::int64_t(h) * b / bands), v1 = int(std::int64_t(h) * (b + 1) / bands);
+    valid += kernel.RunBand(v0, v1);
   }
+  res->num_valid = valid;
 }
 
 }  // namespace
@@ -303,17 +369,30 @@ NormalResult EstimateNormals(const Cloud& cloud, const NormalOptions& options) {
   options.Validate();
   const Eigen::Index n = cloud.size();
   NormalResult res;
-  res.normals = Eigen::Matrix3Xd::Constant(3, n, kNaN);
-  res.curvature = Eigen::VectorXd::Constant(n, kNaN);
   NormalMethod method = options.method;
   if (method == NormalMethod::kAuto) method = cloud.organized() && cloud.height > 1 ? NormalMethod::kOrganized : NormalMethod::kKnn;
   if (method == NormalMethod::kOrganized && !cloud.organized())
     throw std::invalid_argument("EstimateNormals: method organized needs an organized cloud (width x height == size)");
   res.method = method;
   const int threads = Threads(options.num_threads);
+  const Eigen::Vector3d vp = options.viewpoint ? *options.viewpoint : cloud.viewpoint.value_or(Eigen::Vector3d::Zero());
+  NormalOrientation mode = options.orientation;
   if (method == NormalMethod::kOrganized) {
-    OrganizedNormals(cloud, options, &res);
-  } else if (n > 0) {
+    if (mode == NormalOrientation::kAuto) mode = NormalOrientation::kViewpoint;
+    res.normals.resize(3, n);  // every column is written by the kernel
+    res.curvature.resize(n);
+    const bool flip = mode == NormalOrientation::kViewpoint;
+    OrganizedNormals(cloud, options, flip ? std::optional<Eigen::Vector3d>(vp) : std::nullopt, &res);
+    if (flip) {
+      res.orientation = mode;
+      return res;
+    }
+    res.orientation = OrientNormals(cloud.points, &res.normals, mode, vp, options.orientation_graph_k);
+    return res;  // OrientNormals only flips signs: NaN columns and num_valid stand
+  }
+  res.normals = Eigen::Matrix3Xd::Constant(3, n, kNaN);
+  res.curvature = Eigen::VectorXd::Constant(n, kNaN);
+  if (n > 0) {
     const bool knn = method == NormalMethod::kKnn;
     const double cell = knn ? internal::PointGrid::SuggestKnnCell(cloud.points, options.k) : options.radius_m;
     const internal::PointGrid grid(cloud.points, cell);
@@ -323,9 +402,6 @@ NormalResult EstimateNormals(const Cloud& cloud, const NormalOptions& options) {
     if (knn) grid.ForEachKnn(options.k, threads, visit);
     else grid.ForEachRadius(options.radius_m, threads, visit);
   }
-  const Eigen::Vector3d vp = options.viewpoint ? *options.viewpoint : cloud.viewpoint.value_or(Eigen::Vector3d::Zero());
-  NormalOrientation mode = options.orientation;
-  if (method == NormalMethod::kOrganized && mode == NormalOrientation::kAuto) mode = NormalOrientation::kViewpoint;
   res.orientation = OrientNormals(cloud.points, &res.normals, mode, vp, options.orientation_graph_k);
   for (Eigen::Index i = 0; i < n; ++i) {
     if (res.normals.col(i).allFinite()) ++res.num_valid;
