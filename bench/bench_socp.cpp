@@ -1,5 +1,6 @@
 // Benchmarks of graspeval::socp: grasp-sized required-force SOCPs (timed Solve()
-// after Setup, and Update + Solve), and the DIMACS instances.
+// after Setup, and Update + Solve), and the DIMACS instances. Counters: the
+// interior-point iterations, the status, the objective and us_per_iteration.
 //
 // Required force: min s s.t. G beta = -w, f_n,i <= s, friction cones.
 //   soft finger: beta_i = (f_t, f_o, f_n, tau_n), (mu f_n, f_t, f_o) in Q3 and
@@ -11,6 +12,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -109,8 +111,11 @@ void MaybeWriteCbf(const Problem& p, const std::string& name) {
   std::ofstream(std::string(dir) + "/" + name + ".cbf") << graspeval::socp::WriteCbf(p);
 }
 
-void Report(benchmark::State& state, const graspeval::socp::Result& r) {
+// us_per_iteration: the solver's own wall time per interior-point iteration,
+// averaged over the timed solves (sum of solve_time_s / iterations).
+void Report(benchmark::State& state, const graspeval::socp::Result& r, double us_per_iteration_sum) {
   state.counters["iterations"] = r.iterations;
+  state.counters["us_per_iteration"] = benchmark::Counter(us_per_iteration_sum, benchmark::Counter::kAvgIterations);
   state.counters["solved"] = r.status == graspeval::socp::Status::kSolved;
   state.counters["objective"] = r.primal_objective;
 }
@@ -123,11 +128,13 @@ void BM_RequiredForceSolve(benchmark::State& state) {
   Solver solver{Settings{}};
   solver.Setup(p);
   graspeval::socp::Result r;
+  double per_iteration = 0.0;
   for (auto _ : state) {
     r = solver.Solve();
     benchmark::DoNotOptimize(r.primal_objective);
+    per_iteration += 1e6 * r.solve_time_s / std::max(r.iterations, 1);
   }
-  Report(state, r);
+  Report(state, r, per_iteration);
 }
 BENCHMARK(BM_RequiredForceSolve)
     ->ArgNames({"contacts", "soft"})
@@ -144,12 +151,14 @@ void BM_RequiredForceUpdateSolve(benchmark::State& state) {
   Solver solver{Settings{}};
   solver.Setup(p);
   graspeval::socp::Result r;
+  double per_iteration = 0.0;
   for (auto _ : state) {
     solver.Update(p);
     r = solver.Solve();
     benchmark::DoNotOptimize(r.primal_objective);
+    per_iteration += 1e6 * r.solve_time_s / std::max(r.iterations, 1);
   }
-  Report(state, r);
+  Report(state, r, per_iteration);
 }
 BENCHMARK(BM_RequiredForceUpdateSolve)
     ->ArgNames({"contacts", "soft"})
@@ -170,11 +179,13 @@ void BM_Dimacs(benchmark::State& state, const std::string& file) {
   Solver solver{Settings{}};
   solver.Setup(model.problem);
   graspeval::socp::Result r;
+  double per_iteration = 0.0;
   for (auto _ : state) {
     r = solver.Solve();
     benchmark::DoNotOptimize(r.primal_objective);
+    per_iteration += 1e6 * r.solve_time_s / std::max(r.iterations, 1);
   }
-  Report(state, r);
+  Report(state, r, per_iteration);
   state.counters["objective"] = model.FileObjective(r.primal_objective);
 }
 BENCHMARK_CAPTURE(BM_Dimacs, nb, std::string("nb.cbf"))->Unit(benchmark::kMillisecond)->Iterations(3);

@@ -36,8 +36,13 @@ constexpr double kInitialMargin = 1e-8;  // relative cone margin of the initial 
 constexpr int kFactorAttempts = 4;         // factorisations tried per iteration
 constexpr double kRegularizationRaise = 100.0;  // static regularisation factor per retry
 constexpr double kMinRaisedRegularization = 1e-10;  // floor when raising a zero setting
-constexpr double kRefineBelow = 1e-3;
-constexpr double kRefineSafety = 1e-2;  // predicted refined residual must be this far below the tolerance  // refine KKT solves once a residual measure is below this
+constexpr double kRefineBelow = 1e-3;   // refine KKT solves once a residual measure is below this
+constexpr double kRefineSafety = 1e-2;  // predicted refined residual must be this far below the tolerance
+// Refinement is switched on for the rest of a solve once a step's linear
+// residuals miss their exact Newton prediction by more than this factor plus
+// kRefineMissTol times the feasibility tolerance.
+constexpr double kRefineMissFactor = 2.0;
+constexpr double kRefineMissTol = 1e-2;
 
 double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
@@ -74,6 +79,23 @@ void AddMatTVec(const SparseMatrix& m, const double* x, double alpha, double* y)
     double acc = 0.0;
     for (int p = outer[j]; p < outer[j + 1]; ++p) acc += val[p] * x[inner[p]];
     y[j] += alpha * acc;
+  }
+}
+
+// One pass over M (CSC): ax -= M x and aty += M' yz, no allocation.
+void ResidualPass(const SparseMatrix& m, const double* x, const double* yz, double* ax, double* aty) {
+  const int* outer = m.outerIndexPtr();
+  const int* inner = m.innerIndexPtr();
+  const double* val = m.valuePtr();
+  for (int j = 0; j < m.outerSize(); ++j) {
+    const double xj = x[j];
+    double acc = 0.0;
+    for (int p = outer[j]; p < outer[j + 1]; ++p) {
+      const int i = inner[p];
+      ax[i] -= val[p] * xj;
+      acc += val[p] * yz[i];
+    }
+    aty[j] += acc;
   }
 }
 
@@ -150,6 +172,7 @@ struct Solver::Impl {
 
   // Equilibration: xs = x ./ dcol, ys = y ./ ea, zs = z ./ eg.
   Eigen::VectorXd dcol, ea, eg;
+  Eigen::VectorXd inv_dcol, inv_ea, inv_eg;  // reciprocals, for the residual measures
   SparseMatrix As, Gs;
   Eigen::VectorXd cs, bs, hs;
 
@@ -209,6 +232,11 @@ struct Solver::Impl {
   void LoadRhs(const Eigen::VectorXd& bx, const Eigen::VectorXd& by, const Eigen::VectorXd& bz,
                double* rhs) const;
   void UnloadSolution(const double* sol, Eigen::VectorXd& ox, Eigen::VectorXd& oy, Eigen::VectorXd& oz) const;
+  // Solves the fixed system K [x1; y1; z1] = [-c; b; h], whose right-hand side
+  // was loaded into kkt_rhs_f once per solve, and a second system, in one pass.
+  void SolveFixedAndSecond(Eigen::VectorXd& ox1, Eigen::VectorXd& oy1, Eigen::VectorXd& oz1,
+                           const Eigen::VectorXd& bx2, const Eigen::VectorXd& by2, const Eigen::VectorXd& bz2,
+                           Eigen::VectorXd& ox2, Eigen::VectorXd& oy2, Eigen::VectorXd& oz2);
   void Refine(const double* rhs, double* sol);
   // Replaces, in the residual res of the expanded KKT system at sol, each large
   // cone's expanded terms by the exact scaling -W'W applied as an operator, and
@@ -307,6 +335,9 @@ void Solver::Impl::Equilibrate() {
   cs = orig.c.cwiseProduct(dcol);
   bs = orig.b.cwiseProduct(ea);
   hs = orig.h.cwiseProduct(eg);
+  inv_dcol = dcol.cwiseInverse();
+  inv_ea = ea.cwiseInverse();
+  inv_eg = eg.cwiseInverse();
 }
 
 void Solver::Impl::BuildKkt() {
@@ -642,6 +673,22 @@ void Solver::Impl::SolveKktPair(const Eigen::VectorXd& bx1, const Eigen::VectorX
   UnloadSolution(sol2, ox2, oy2, oz2);
 }
 
+void Solver::Impl::SolveFixedAndSecond(Eigen::VectorXd& ox1, Eigen::VectorXd& oy1, Eigen::VectorXd& oz1,
+                                       const Eigen::VectorXd& bx2, const Eigen::VectorXd& by2,
+                                       const Eigen::VectorXd& bz2, Eigen::VectorXd& ox2, Eigen::VectorXd& oy2,
+                                       Eigen::VectorXd& oz2) {
+  const double* rhs1 = kkt_rhs_f.data();
+  double* sol1 = kkt_sol_f.data();
+  double* rhs2 = kkt_rhs2.data();
+  double* sol2 = kkt_sol2.data();
+  LoadRhs(bx2, by2, bz2, rhs2);
+  std::copy(rhs1, rhs1 + kkt_n, sol1);
+  std::copy(rhs2, rhs2 + kkt_n, sol2);
+  ldl.Solve2(sol1, sol2);
+  UnloadSolution(sol1, ox1, oy1, oz1);
+  UnloadSolution(sol2, ox2, oy2, oz2);
+}
+
 namespace {
 // o = W v (or W^{-1} v) for one second-order cone with normalised scaling point
 // w and scale eta; o and v must not alias.
@@ -798,14 +845,11 @@ bool Solver::Impl::ComputeScaling() {
 void Solver::Impl::Residuals() {
   // rx = A'y + G'z + c tau
   rx = cs * tau;
-  AddMatTVec(As, y.data(), 1.0, rx.data());
-  AddMatTVec(Gs, z.data(), 1.0, rx.data());
-  // ry = -A x + b tau
+  // ry = -A x + b tau, rz = -G x + h tau - s; one pass over each matrix.
   ry = bs * tau;
-  AddMatVec(As, x.data(), -1.0, ry.data());
-  // rz = -G x + h tau - s
   rz = hs * tau - s;
-  AddMatVec(Gs, x.data(), -1.0, rz.data());
+  ResidualPass(As, x.data(), y.data(), ry.data(), rx.data());
+  ResidualPass(Gs, x.data(), z.data(), rz.data(), rx.data());
 }
 
 void Solver::Impl::FinalResiduals(Result& r) {
@@ -860,6 +904,9 @@ Result Solver::Impl::Run() {
   shift_inside(z);
   tau = 1.0;
   kappa = 1.0;
+  // The fixed system's right-hand side [-c; b; h] does not change during a solve.
+  neg_cs = -cs;
+  LoadRhs(neg_cs, bs, hs, kkt_rhs_f.data());
 
   enum class Outcome { kRunning, kSolved, kPinf, kDinf, kMaxIt, kMaxTime, kNumerical, kStall };
   Outcome outcome = Outcome::kRunning;
@@ -869,31 +916,40 @@ Result Solver::Impl::Run() {
 
   // Residual measures on the original scaling (elementwise unscaling).
   double pres = kInf, dres = kInf, pobj = 0, dobj = 0, gap = kInf, pinf = kInf, dinf = kInf;
-  double tau_last = tau, kappa_last = kappa;
+  // Inner products of the measured iterate, reused by the step.
+  double cx = 0.0, by = 0.0, hz = 0.0, sz = 0.0;
+  // lin_res: the linear residuals max(pres, dres) * tau, which an exact Newton
+  // step scales by (1 - alpha (1 - sigma)); predicted_res: that prediction.
+  double lin_res = kInf, predicted_res = -1.0;
+  bool refine_on = false;
   auto measure = [&]() {
     Residuals();
     double ry_n = 0.0, rz_n = 0.0, rx_n = 0.0;
-    for (int i = 0; i < p; ++i) ry_n = std::max(ry_n, std::abs(ry[i] / ea[i]));
-    for (int i = 0; i < m; ++i) rz_n = std::max(rz_n, std::abs(rz[i] / eg[i]));
-    for (int j = 0; j < n; ++j) rx_n = std::max(rx_n, std::abs(rx[j] / dcol[j]));
+    for (int i = 0; i < p; ++i) ry_n = std::max(ry_n, std::abs(ry[i] * inv_ea[i]));
+    for (int i = 0; i < m; ++i) rz_n = std::max(rz_n, std::abs(rz[i] * inv_eg[i]));
+    for (int j = 0; j < n; ++j) rx_n = std::max(rx_n, std::abs(rx[j] * inv_dcol[j]));
+    lin_res = std::max({ry_n / (1.0 + norm_b), rz_n / (1.0 + norm_h), rx_n / (1.0 + norm_c)});
     pres = std::max(ry_n / (1.0 + norm_b), rz_n / (1.0 + norm_h)) / tau;
     dres = rx_n / (1.0 + norm_c) / tau;
-    const double cx = cs.dot(x), by = bs.dot(y), hz = hs.dot(z);
+    cx = cs.dot(x);
+    by = bs.dot(y);
+    hz = hs.dot(z);
+    sz = s.dot(z);
     pobj = cx / tau;
     dobj = (-by - hz) / tau;
-    gap = s.dot(z) / (tau * tau);
+    gap = sz / (tau * tau);
     // Certificates: normalised so that b'y + h'z = -1 (resp. c'x = -1).
     pinf = kInf;
     dinf = kInf;
     if (by + hz < 0.0) {
       double r = 0.0;
-      for (int j = 0; j < n; ++j) r = std::max(r, std::abs((rx[j] - cs[j] * tau) / dcol[j]));
+      for (int j = 0; j < n; ++j) r = std::max(r, std::abs((rx[j] - cs[j] * tau) * inv_dcol[j]));
       pinf = r / -(by + hz);
     }
     if (cx < 0.0) {
       double r = 0.0;
-      for (int i = 0; i < p; ++i) r = std::max(r, std::abs((bs[i] * tau - ry[i]) / ea[i]));
-      for (int i = 0; i < m; ++i) r = std::max(r, std::abs((hs[i] * tau - rz[i]) / eg[i]));
+      for (int i = 0; i < p; ++i) r = std::max(r, std::abs((bs[i] * tau - ry[i]) * inv_ea[i]));
+      for (int i = 0; i < m; ++i) r = std::max(r, std::abs((hs[i] * tau - rz[i]) * inv_eg[i]));
       dinf = r / -cx;
     }
   };
@@ -915,10 +971,17 @@ Result Solver::Impl::Run() {
   auto primal_infeasible = [&](double factor) { return pinf <= st.tol_infeas * factor && tau < kappa; };
   auto dual_infeasible = [&](double factor) { return dinf <= st.tol_infeas * factor && tau < kappa; };
 
+  const bool time_limited = std::isfinite(st.max_time_s);
   for (;; ++iter) {
     measure();
-    tau_last = tau;
-    kappa_last = kappa;
+    // A step whose linear residuals fell short of the exact Newton prediction
+    // was spoilt by the regularised solve: refine from now on.
+    if (!refine_on && predicted_res >= 0.0 &&
+        lin_res > kRefineMissFactor * predicted_res + kRefineMissTol * st.tol_feas) {
+      refine_on = true;
+      if (verbose) std::fprintf(stderr, "    residual %.2e missed the prediction %.2e: refining\n", lin_res,
+                                predicted_res);
+    }
     if (verbose)
       std::fprintf(stderr, "%3d pobj %+.8e dobj %+.8e pres %.2e dres %.2e gap %.2e tau %.2e kap %.2e\n", iter,
                    pobj, dobj, pres, dres, gap, tau, kappa);
@@ -926,7 +989,7 @@ Result Solver::Impl::Run() {
     if (primal_infeasible(1.0)) { outcome = Outcome::kPinf; break; }
     if (dual_infeasible(1.0)) { outcome = Outcome::kDinf; break; }
     if (iter >= st.max_iterations) { outcome = Outcome::kMaxIt; break; }
-    if (Seconds(t0, Clock::now()) > st.max_time_s) { outcome = Outcome::kMaxTime; break; }
+    if (time_limited && Seconds(t0, Clock::now()) > st.max_time_s) { outcome = Outcome::kMaxTime; break; }
     const double score = optimality_score();
     if (score < best_score) {
       best_score = score;
@@ -942,8 +1005,9 @@ Result Solver::Impl::Run() {
     }
 
     // Far from both an optimum and a certificate, the regularised solve (error
-    // ~ static_regularization relative) is accurate enough: refinement is skipped.
-    const bool refine = merit < kRefineBelow || std::min(pinf, dinf) < kRefineBelow;
+    // ~ static_regularization relative) is accurate enough; closer, refinement
+    // runs once a step has shown that it is needed.
+    const bool refine = refine_on && (merit < kRefineBelow || std::min(pinf, dinf) < kRefineBelow);
 
     if (!ComputeScaling()) { outcome = Outcome::kNumerical; break; }
     WriteScalingValues(false);
@@ -951,14 +1015,13 @@ Result Solver::Impl::Run() {
 
     // Fixed solve K [x1; y1; z1] = [-c; b; h] and the affine (predictor)
     // direction, with one pass over the factor.
-    neg_cs = -cs;
     rhs_x = -rx;
     rhs_y = ry;
     rhs_z = rz + s;
     // Neither is refined: the combined step is refined as a whole below.
-    SolveKktPair(neg_cs, bs, hs, x1, y1, z1, false, rhs_x, rhs_y, rhs_z, dx, dy, dz, false);
-    const double mu = (s.dot(z) + tau * kappa) / (degree + 1);
-    const double rt = -cs.dot(x) - bs.dot(y) - hs.dot(z) - kappa;
+    SolveFixedAndSecond(x1, y1, z1, rhs_x, rhs_y, rhs_z, dx, dy, dz);
+    const double mu = (sz + tau * kappa) / (degree + 1);
+    const double rt = -cx - by - hz - kappa;
     const double denom = kappa / tau - cs.dot(x1) - bs.dot(y1) - hs.dot(z1);
     double dtau_rhs = -rt + (-kappa * tau) / tau;
     double dtau = (dtau_rhs + cs.dot(dx) + bs.dot(dy) + hs.dot(dz)) / denom;
@@ -1040,16 +1103,16 @@ Result Solver::Impl::Run() {
     s += alpha * ds;
     tau += alpha * dtau;
     kappa += alpha * dkappa;
+    predicted_res = (1.0 - alpha * (1.0 - sigma)) * lin_res;
     // Keep the embedding well scaled: the iterates are homogeneous in (x..kappa).
     if (tau > 1e6 || tau < 1e-6) {
       const double f = 1.0 / std::max(tau, kappa);
       if (std::isfinite(f) && f > 0.0) {
         x *= f; y *= f; z *= f; s *= f; tau *= f; kappa *= f;
+        predicted_res *= f;
       }
     }
   }
-  (void)tau_last;
-  (void)kappa_last;
   result.iterations = iter;
 
   // Unscaled vectors.
