@@ -169,6 +169,7 @@ Evaluator::Evaluator(collision::Scene scene, collision::ParallelJawGripper gripp
   grid_ = std::move(grid);
 
   SamplingOptions index;
+  index.viewpoint_B = viewpoint_;
   if (plane) {
     index.up_B = plane->normal.normalized();
     index.plane_offset_m = plane->offset_m;

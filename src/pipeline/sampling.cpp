@@ -113,6 +113,10 @@ struct AntipodalSampler::Index {
   static constexpr std::uint64_t kEmpty = ~0ull;
   std::vector<Slot> slots;
   std::uint64_t mask = 0;
+  // The largest angle between an indexed normal and the direction from its
+  // point to `viewpoint_B`, radians (pi when unknown); see FacingBound().
+  Eigen::Vector3d viewpoint_B = Eigen::Vector3d::Zero();
+  double max_facing_angle_rad = M_PI;
   // Bounds of the occupied cells, per axis (empty index: min > max).
   std::int64_t cell_min[3] = {1, 1, 1}, cell_max[3] = {0, 0, 0};
 
@@ -131,8 +135,19 @@ struct AntipodalSampler::Index {
     return Key(static_cast<std::int64_t>(std::floor(p.x() * inv_cell)), static_cast<std::int64_t>(std::floor(p.y() * inv_cell)),
                static_cast<std::int64_t>(std::floor(p.z() * inv_cell)));
   }
+  // A one-bit-per-entry filter of the occupied cells' hashes, small enough to
+  // stay in the first-level cache: most cells a line search meets are empty,
+  // and the filter answers those without touching the slot table.
+  std::vector<std::uint64_t> filter;
+  std::uint64_t filter_mask = 0;
+  bool MayHold(std::uint64_t hash) const {
+    const std::uint64_t bit = (hash >> 20) & filter_mask;
+    return (filter[bit >> 6] >> (bit & 63)) & 1u;
+  }
   const Slot* Find(std::uint64_t key) const {
-    for (std::uint64_t h = Hash(key) & mask;; h = (h + 1) & mask) {
+    const std::uint64_t hash = Hash(key);
+    if (!MayHold(hash)) return nullptr;
+    for (std::uint64_t h = hash & mask;; h = (h + 1) & mask) {
       const Slot& s = slots[h];
       if (s.key == key) return &s;
       if (s.key == kEmpty) return nullptr;
@@ -144,6 +159,21 @@ namespace {
 
 // Keeps cell coordinates within the 21-bit key fields for any cell >= 2 mm.
 constexpr double kMaxCoord = 1000.0;
+
+// The largest angle between a unit normal and the direction from its point to
+// the viewpoint, over all indexed points: at most pi/2 when every normal faces
+// the sensor (a single view with normals oriented towards it).
+double FacingBound(const std::vector<Eigen::Vector3d>& position, const std::vector<Eigen::Vector3d>& normal,
+                   const Eigen::Vector3d& viewpoint) {
+  double min_cos = 1.0;
+  for (size_t k = 0; k < position.size(); ++k) {
+    const Eigen::Vector3d s = viewpoint - position[k];
+    const double len = s.norm();
+    if (!(len > 0.0)) return M_PI;
+    min_cos = std::min(min_cos, normal[k].dot(s) / len);
+  }
+  return std::acos(std::clamp(min_cos, -1.0, 1.0));
+}
 
 void RequireIndexFields(const SamplingOptions& o) {
   Require(o.line_radius_m >= 0.001 && o.line_radius_m <= 0.1, "line_radius_m must be in [0.001, 0.1]");
@@ -166,6 +196,8 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals, const
   index->up_B = index_options.up_B;
   index->plane_offset_m = index_options.plane_offset_m;
   index->exclude_below_m = index_options.exclude_below_m;
+  Require(index_options.viewpoint_B.allFinite(), "viewpoint_B must be finite");
+  index->viewpoint_B = index_options.viewpoint_B;
   index->inv_cell = 1.0 / (2.0 * index_options.line_radius_m);
   const bool exclude = Excludes(index_options);
   std::vector<std::pair<std::uint64_t, int>> keyed;
@@ -195,16 +227,23 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals, const
       if (k == 0 || c < index->cell_min[a]) index->cell_min[a] = c;
       if (k == 0 || c > index->cell_max[a]) index->cell_max[a] = c;
     }
+  index->max_facing_angle_rad = FacingBound(index->position, index->normal, index->viewpoint_B);
   size_t capacity = 16;
   while (capacity < 2 * cells) capacity *= 2;
   index->slots.assign(capacity, Index::Slot{});
   index->mask = capacity - 1;
+  size_t filter_bits = 1u << 15;
+  while (filter_bits < 16 * cells) filter_bits *= 2;
+  index->filter.assign(filter_bits / 64, 0);
+  index->filter_mask = filter_bits - 1;
   for (size_t k = 0; k < m;) {
     size_t e = k + 1;
     while (e < m && keyed[e].first == keyed[k].first) ++e;
     std::uint64_t h = Index::Hash(keyed[k].first) & index->mask;
     while (index->slots[h].key != Index::kEmpty) h = (h + 1) & index->mask;
     index->slots[h] = {keyed[k].first, static_cast<int>(k), static_cast<int>(e)};
+    const std::uint64_t bit = (Index::Hash(keyed[k].first) >> 20) & index->filter_mask;
+    index->filter[bit >> 6] |= std::uint64_t{1} << (bit & 63);
     k = e;
   }
   index_ = std::move(index);
@@ -235,6 +274,16 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
 
   const double cone_half_angle = std::atan(options.friction_coefficient);
   const double cos_cone = std::cos(cone_half_angle);
+  // Hidden-partner bound: an accepted q has its normal within the cone about
+  // u = (q - p)/|q - p| and within max_facing of the direction to the
+  // viewpoint, so the line direction w makes at most cone + max_facing +
+  // atan(r / a) + asin(|q - p| / |v - p|) with the direction from p to the
+  // viewpoint (a = q's distance along the line). On a single view (normals
+  // facing the sensor, max_facing <= pi/2) lines running away from the sensor
+  // can stop after a few steps; the pairs found are the same.
+  const double max_facing = x.viewpoint_B == options.viewpoint_B ? x.max_facing_angle_rad
+                                                                 : FacingBound(x.position, x.normal, options.viewpoint_B);
+  const double facing_budget = cone_half_angle + max_facing;
   const double r = options.line_radius_m, r2 = r * r;
   const int angles = options.num_approach_angles;
   const long max_pairs = 4L * ((options.num_samples + angles - 1) / angles) + 16;
@@ -270,12 +319,24 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
       // sample nearest a), and when the box has left the index's bounds (the
       // line never comes back into a box).
       const double half = 1.12 * r;
+      // Angle between w = -n and the direction to the viewpoint, and the
+      // part of the bound that does not depend on a.
+      const Eigen::Vector3d to_view = options.viewpoint_B - p;
+      const double view_dist = to_view.norm();
+      const double line_angle =
+          view_dist > 0.0 ? std::acos(std::clamp(-n.dot(to_view) / view_dist, -1.0, 1.0)) : 0.0;
+      const double spread = options.max_width_m * options.max_width_m + r2;
+      const double excess = line_angle - facing_budget -
+                            (view_dist * view_dist > spread ? std::asin(std::sqrt(spread) / view_dist) : M_PI);
       double best_along = std::numeric_limits<double>::infinity();
       size_t best_q = m;
       std::int64_t px0 = 1, px1 = 0, py0 = 1, py1 = 0, pz0 = 1, pz1 = 0;   // previous box (empty)
       for (int step = 0; step < steps; ++step) {
         const double t = std::min(options.min_width_m + r * step, options.max_width_m);
         if (t > best_along + 0.5 * r) break;
+        // Every point with a < t - r/2 was in an earlier box; beyond that,
+        // atan(r / a) <= atan(r / (t - r/2)).
+        if (excess > 0.0 && t > 0.5 * r && excess > std::atan(r / (t - 0.5 * r))) break;
         const Eigen::Vector3d c = p - t * n;
         const Eigen::Vector3d lo = (c.array() - half) * x.inv_cell, hi = (c.array() + half) * x.inv_cell;
         const std::int64_t x0 = static_cast<std::int64_t>(std::floor(lo.x())), x1 = static_cast<std::int64_t>(std::floor(hi.x()));
@@ -284,12 +345,8 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
         if (x0 > x.cell_max[0] || x1 < x.cell_min[0] || y0 > x.cell_max[1] || y1 < x.cell_min[1] ||
             z0 > x.cell_max[2] || z1 < x.cell_min[2])
           break;
-        for (std::int64_t cx = x0; cx <= x1; ++cx) {
-          const bool in_x = cx >= px0 && cx <= px1;
-          for (std::int64_t cy = y0; cy <= y1; ++cy) {
-            const bool in_xy = in_x && cy >= py0 && cy <= py1;
-            for (std::int64_t cz = z0; cz <= z1; ++cz) {
-              if (in_xy && cz >= pz0 && cz <= pz1) continue;
+        auto scan = [&](std::int64_t cx, std::int64_t cy, std::int64_t cz_begin, std::int64_t cz_end) {
+            for (std::int64_t cz = cz_begin; cz <= cz_end; ++cz) {
               const Index::Slot* slot = x.Find(Index::Key(cx, cy, cz));
               if (!slot) continue;
               for (int s = slot->begin; s < slot->end; ++s) {
@@ -305,6 +362,17 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
                 best_along = along;
                 best_q = static_cast<size_t>(s);
               }
+            }
+        };
+        for (std::int64_t cx = x0; cx <= x1; ++cx) {
+          const bool in_x = cx >= px0 && cx <= px1;
+          for (std::int64_t cy = y0; cy <= y1; ++cy) {
+            if (in_x && cy >= py0 && cy <= py1) {
+              // The z cells outside the previous box's [pz0, pz1].
+              scan(cx, cy, z0, std::min(z1, pz0 - 1));
+              scan(cx, cy, std::max(z0, pz1 + 1), z1);
+            } else {
+              scan(cx, cy, z0, z1);
             }
           }
         }

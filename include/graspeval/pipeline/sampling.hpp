@@ -16,6 +16,14 @@
 // approach directions z (perpendicular to y) are generated, centred on the
 // direction from the sensor towards the grasp (so the palm comes from the
 // sensor's side) and rejected when they would come from under the table.
+//
+// The line search walks the line in steps of line_radius_m through a grid of
+// cell 2 line_radius_m and stops early when no nearer q can remain: after the
+// best q so far, when the line leaves the points' bounds, and when every q
+// further along would have to face away from the viewpoint more than any
+// indexed normal does (on a single view, whose normals all face the sensor,
+// lines that run away from the sensor have no visible partner beyond a few
+// millimetres). These exits never change the pair found.
 #pragma once
 
 #include <Eigen/Core>
@@ -81,7 +89,9 @@ struct Candidate {
 class AntipodalSampler {
  public:
   /// Builds the index from the index fields of `index_options` (line_radius_m,
-  /// up_B, plane_offset_m, exclude_below_m; the others are ignored). Throws
+  /// up_B, plane_offset_m, exclude_below_m; the others are ignored) and, for
+  /// index_options.viewpoint_B, the largest angle between an indexed normal
+  /// and the direction to that viewpoint (see Sample()). Throws
   /// std::invalid_argument when the sizes differ or those fields are invalid.
   /// Cost: O(N log N) for N points.
   AntipodalSampler(PointsView points, NormalsView normals, const SamplingOptions& index_options);
@@ -92,7 +102,8 @@ class AntipodalSampler {
 
   /// As SampleAntipodalCandidates(points, normals, options, seed) for the points
   /// given at construction. Throws std::invalid_argument when the options are
-  /// invalid or !Matches(options).
+  /// invalid or !Matches(options). A viewpoint_B other than the index's costs
+  /// one O(N) pass for its facing angle.
   std::vector<Candidate> Sample(const SamplingOptions& options, std::uint64_t seed) const;
 
   /// Points the sampler may draw from (finite point and normal, off the plane band).
