@@ -2,7 +2,10 @@
 // factorisation with dynamic regularisation and the second-order cone helpers.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace graspeval::socp::internal {
@@ -24,7 +27,35 @@ SocExpansion ComputeSocExpansion(double w0, double r);
 
 /// Max step alpha >= 0 keeping u + alpha du in the cone (u strictly inside);
 /// returns +infinity when the ray never leaves the cone. size 1 is R+.
-double MaxStepSoc(const double* u, const double* du, int size);
+/// Inline: the step rule calls it for every cone several times an iteration.
+inline double MaxStepSoc(const double* u, const double* du, int size) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  if (size == 1) return du[0] < 0.0 ? -u[0] / du[0] : kInf;
+  // f(alpha) = a alpha^2 + 2 b alpha + c: the cone's J-norm along the ray.
+  double a = du[0] * du[0], b = u[0] * du[0], c = u[0] * u[0];
+  for (int i = 1; i < size; ++i) {
+    a -= du[i] * du[i];
+    b -= u[i] * du[i];
+    c -= u[i] * u[i];
+  }
+  if (c <= 0.0) return 0.0;
+  double best = kInf;
+  if (a == 0.0) {
+    if (b < 0.0) best = -c / (2.0 * b);
+  } else {
+    const double disc = b * b - a * c;
+    if (disc >= 0.0) {
+      const double q = -(b + std::copysign(std::sqrt(disc), b));
+      const double r1 = q / a;
+      const double r2 = q != 0.0 ? c / q : kInf;
+      if (r1 > 0.0) best = std::min(best, r1);
+      if (r2 > 0.0) best = std::min(best, r2);
+    }
+  }
+  // The t-component must stay non-negative too (the other sheet of f = 0).
+  if (du[0] < 0.0) best = std::min(best, -u[0] / du[0]);
+  return best;
+}
 
 /// Up-looking sparse LDL' of a symmetric matrix given by its upper triangle in
 /// CSC form (already permuted). The elimination tree and column counts come

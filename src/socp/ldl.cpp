@@ -33,35 +33,6 @@ SocExpansion ComputeSocExpansion(double w0, double r) {
   return e;
 }
 
-double MaxStepSoc(const double* u, const double* du, int size) {
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  if (size == 1) return du[0] < 0.0 ? -u[0] / du[0] : kInf;
-  // f(alpha) = a alpha^2 + 2 b alpha + c: the cone's J-norm along the ray.
-  double a = du[0] * du[0], b = u[0] * du[0], c = u[0] * u[0];
-  for (int i = 1; i < size; ++i) {
-    a -= du[i] * du[i];
-    b -= u[i] * du[i];
-    c -= u[i] * u[i];
-  }
-  if (c <= 0.0) return 0.0;
-  double best = kInf;
-  if (a == 0.0) {
-    if (b < 0.0) best = -c / (2.0 * b);
-  } else {
-    const double disc = b * b - a * c;
-    if (disc >= 0.0) {
-      const double q = -(b + std::copysign(std::sqrt(disc), b));
-      const double r1 = q / a;
-      const double r2 = q != 0.0 ? c / q : kInf;
-      if (r1 > 0.0) best = std::min(best, r1);
-      if (r2 > 0.0) best = std::min(best, r2);
-    }
-  }
-  // The t-component must stay non-negative too (the other sheet of f = 0).
-  if (du[0] < 0.0) best = std::min(best, -u[0] / du[0]);
-  return best;
-}
-
 void SparseLdl::Analyze(int n, const std::vector<int>& col_ptr, const std::vector<int>& row_idx) {
   n_ = n;
   ap_ = &col_ptr;
@@ -132,10 +103,8 @@ int SparseLdl::Factor(const std::vector<double>& values, const std::vector<int8_
   double* dinv = dinv_.data();
   int bumped = 0;
   for (int k = 0; k < n_; ++k) {
-    for (int p = ap[k]; p < ap[k + 1]; ++p) {
-      const int i = ai[p];
-      if (i <= k) y[i] += values[p];
-    }
+    // The matrix holds its upper triangle only: every row index is <= k.
+    for (int p = ap[k]; p < ap[k + 1]; ++p) y[ai[p]] += values[p];
     double dk = y[k];
     y[k] = 0.0;
     for (int t = row_ptr_[k]; t < row_ptr_[k + 1]; ++t) {
@@ -170,7 +139,6 @@ void SparseLdl::Solve(double* x) const {
   const double* dinv = dinv_.data();
   for (int j = 0; j < n_; ++j) {
     const double xj = x[j];
-    if (xj == 0.0) continue;
     for (int p = lp[j]; p < lp[j + 1]; ++p) x[li[p]] -= lx[p] * xj;
   }
   for (int j = 0; j < n_; ++j) x[j] *= dinv[j];

@@ -730,7 +730,14 @@ void Solver::Impl::ExactConeResidual(const double* sol, double* res) {
 
 // out = W in (or W^{-1} in).
 void Solver::Impl::ApplyW(const Eigen::VectorXd& in, Eigen::VectorXd& out, bool inverse) const {
-  for (int i = 0; i < nonneg; ++i) out[i] = inverse ? in[i] / wbar[i] : in[i] * wbar[i];
+  const double* w = wbar.data();
+  const double* v = in.data();
+  double* o = out.data();
+  if (inverse) {
+    for (int i = 0; i < nonneg; ++i) o[i] = v[i] / w[i];
+  } else {
+    for (int i = 0; i < nonneg; ++i) o[i] = v[i] * w[i];
+  }
   for (size_t ci = 0; ci < socs.size(); ++ci) {
     const Soc& c = socs[ci];
     ApplyWSoc(wbar.data() + c.offset, eta[ci], c.size, in.data() + c.offset, out.data() + c.offset, inverse);
