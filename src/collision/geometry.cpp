@@ -226,6 +226,22 @@ FingerResult CloudFingerContact(const SceneData& s, const ParallelJawGripper& g,
     if (!s.grid.normals.empty() && s.grid.normals[h.second].allFinite()) sum_n -= s.grid.normals[h.second];
   }
   Eigen::Vector3d p_G = sum_p / np;
+  // A patch in two parts (the pad meeting two ridges at the same depth) has
+  // its centroid in the gap, off the object: the contact is then the patch
+  // point nearest that centroid in the pad plane.
+  constexpr double kMaxGapFromPatch = 0.002;
+  double nearest_d2 = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d nearest = p_G;
+  for (const auto& h : ws.hits) {
+    if (h.first < best - o.contact_band_m) continue;
+    const Eigen::Vector3d q_G = R_GB * (s.grid.points[h.second] - X_BG.translation());
+    const double d2 = (q_G.x() - p_G.x()) * (q_G.x() - p_G.x()) + (q_G.z() - p_G.z()) * (q_G.z() - p_G.z());
+    if (d2 < nearest_d2) {
+      nearest_d2 = d2;
+      nearest = q_G;
+    }
+  }
+  if (nearest_d2 > kMaxGapFromPatch * kMaxGapFromPatch) p_G = nearest;
   p_G.y() = sign * best;
   r.found = true;
   r.depth = sign * best;

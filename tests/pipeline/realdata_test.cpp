@@ -76,8 +76,10 @@ TEST_P(RealRecording, RanksWithContactsOnTheSurfaceAndNoneOnThePlane) {
     ro.sampling.exclude_below_m = eo.plane_inlier_distance_m;
   }
   const pipeline::RankResult r = ev.Rank(ro);
-  EXPECT_GT(r.summary.candidates, 0) << rec.name << ": " << r.summary.BriefReport();
+  // Without a known holding grasp a view may have no pair inside the sampler's
+  // cone at all (the front and side of a carton seen from one corner).
   if (rec.expect_holding_grasp) {
+    EXPECT_GT(r.summary.candidates, 0) << rec.name << ": " << r.summary.BriefReport();
     EXPECT_GT(r.summary.holding, 0) << rec.name << ": " << r.summary.BriefReport();
   }
   int checked = 0;

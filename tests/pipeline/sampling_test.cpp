@@ -111,6 +111,40 @@ TEST(Sampling, BoxPairsCloseAcrossTheNarrowSideAndNeverOnTheTable) {
   }
 }
 
+// The line search stops early on a single view (every normal faces the
+// sensor): the pairs must be those of a search that cannot stop early, here the
+// same points seen from a viewpoint inside the object, from where some normals
+// face away. One approach per pair and no table test, so the viewpoint changes
+// nothing else. Every pair also passes the documented antipodal test.
+TEST(Sampling, EarlyExitOnASingleViewFindsTheSamePairs) {
+  const GeneratedScene s = MakeCylinderOnTable();
+  SamplingOptions o;
+  o.num_samples = 60;
+  o.num_approach_angles = 1;
+  SamplingOptions inside = o;
+  inside.viewpoint_B = s.object_center_B;
+  const AntipodalSampler sampler(s.cloud.points, s.cloud.normals, o);
+  const auto a = sampler.Sample(o, 5);
+  const auto b = sampler.Sample(inside, 5);
+  // Built for the inside viewpoint: no early exit there either.
+  const auto c = AntipodalSampler(s.cloud.points, s.cloud.normals, inside).Sample(inside, 5);
+  ASSERT_GE(a.size(), 40u);
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_EQ(a.size(), c.size());
+  const double cos_cone = std::cos(std::atan(o.friction_coefficient));
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].point_a, b[i].point_a) << i;
+    EXPECT_EQ(a[i].point_b, b[i].point_b) << i;
+    EXPECT_EQ(b[i].point_b, c[i].point_b) << i;
+    const Eigen::Vector3d p = s.cloud.points.col(a[i].point_a), q = s.cloud.points.col(a[i].point_b);
+    const Eigen::Vector3d u = (q - p).normalized();
+    EXPECT_GE(-u.dot(s.cloud.normals.col(a[i].point_a)), cos_cone - 1e-9);
+    EXPECT_GE(u.dot(s.cloud.normals.col(a[i].point_b)), cos_cone - 1e-9);
+    EXPECT_GE((q - p).norm(), o.min_width_m);
+    EXPECT_LE((q - p).norm(), o.max_width_m + o.line_radius_m);
+  }
+}
+
 TEST(Sampling, SameSeedSameCandidatesOtherSeedOthers) {
   const GeneratedScene s = MakeCylinderOnTable();
   SamplingOptions o;

@@ -557,12 +557,15 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
                   "  read        %8.4f s\n  normals     %8.4f s\n  plane       %8.4f s\n  scene       %8.4f s\n"
                   "  setup       %8.4f s (object clusters)\n  sampling    %8.4f s\n"
                   "  collision   %8.4f s (thread time; contact search included)\n  solve       %8.4f s (thread time)\n"
-                  "  evaluation  %8.4f s wall, %d thread(s), %.0f candidates/s\n  write       %8.4f s\n  total       %8.4f s\n",
+                  "  evaluation  %8.4f s wall, %d thread(s), %.0f candidates/s\n"
+                  "  ranking     %8.4f s wall (sampling + evaluation + ordering), %.0f candidates/s\n"
+                  "  write       %8.4f s\n  total       %8.4f s\n",
                   scene.label.c_str(), static_cast<long>(scene.cloud.size()), scene.plane ? "found" : "none",
                   evaluator.num_object_clusters(), evaluator.gravity_mps2().x(), evaluator.gravity_mps2().y(),
                   evaluator.gravity_mps2().z(), evaluator.max_grip_force_n(), scene.read_s, scene.normals_s, scene.plane_s,
                   scene.scene_s, setup_s, s.sampling_s, s.collision_s, s.solve_s, s.evaluate_wall_s, s.num_threads,
-                  s.evaluate_wall_s > 0 ? s.candidates / s.evaluate_wall_s : 0.0, write_s, out.wall_s);
+                  s.evaluate_wall_s > 0 ? s.candidates / s.evaluate_wall_s : 0.0, s.total_s,
+                  s.total_s > 0 ? s.candidates / s.total_s : 0.0, write_s, out.wall_s);
     std::string report = buf;
     report += "  statuses:";
     for (int k = 0; k < 7; ++k)

@@ -69,7 +69,9 @@ struct GeometryOptions {
   double collision_margin_m = 0.0;
   /// Cloud contacts: points within this distance of the first point met
   /// (along the closing direction) form the contact patch whose centroid and
-  /// mean normal give the contact; metres, >= 0.
+  /// mean normal give the contact; metres, >= 0. When the patch is in parts
+  /// and its centroid lies more than 2 mm (in the pad plane) from every patch
+  /// point, the patch point nearest the centroid is the contact position.
   double contact_band_m = 0.002;
   /// A contact whose inward normal makes more than this angle with the finger's
   /// closing direction is degenerate; radians, in (0, pi]. The default pi/2

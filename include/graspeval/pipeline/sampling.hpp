@@ -45,11 +45,17 @@ struct SamplingOptions {
   int max_attempts_per_sample = 64;      ///< random points drawn per wanted pair before giving up (>= 1)
   double min_width_m = 0.002;            ///< smallest accepted |pq|, metres (>= 0)
   double max_width_m = 0.08;             ///< largest accepted |pq| (the gripper's stroke), metres (> min_width_m)
-  /// mu of the sampler's antipodal test (> 0): cone half-angle atan(mu). Wider
-  /// than a typical contact model's (0.5) on purpose: on a single view the
-  /// visible chords across an object rarely pass a 26.6 degree cone with
-  /// estimated normals; the mechanics stage then decides with the real mu.
-  double friction_coefficient = 1.0;
+  /// mu of the sampler's antipodal test (> 0): cone half-angle atan(mu), 35
+  /// degrees by default. Wider than a typical contact model's (0.5, 26.6
+  /// degrees) on purpose: on a single view the visible chords across an object
+  /// rarely pass a 26.6 degree cone with estimated normals, and the mechanics
+  /// stage decides with the real mu. Not much wider: the finger contacts
+  /// (first touch of each pad) lean further than the sampled pair, so pairs
+  /// near a 45 degree cone rarely hold (with 1.0 instead of 0.7 the share of
+  /// holding candidates falls from 3.5% to 0.9% on the Kinect floor scene and
+  /// from 21% to 8% on the generated cylinder), while a tighter cone needs many
+  /// more draws per pair.
+  double friction_coefficient = 0.7;
   double line_radius_m = 0.004;          ///< how far from the line p - t n a point q may lie, metres (> 0)
   int num_approach_angles = 5;           ///< approach directions per pair (>= 1), spread over +-approach_spread_rad
   double approach_spread_rad = 1.0471975511965976;  ///< half range of the roll about y (pi/3 default, in [0, pi])
