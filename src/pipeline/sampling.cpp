@@ -157,6 +157,13 @@ struct AntipodalSampler::Index {
 
 namespace {
 
+// floor() for |v| < 2^62 without a library call (std::floor is one without
+// SSE4.1); the line search computes six per step.
+inline std::int64_t FloorToInt(double v) {
+  const std::int64_t i = static_cast<std::int64_t>(v);
+  return i - (v < static_cast<double>(i));
+}
+
 // Keeps cell coordinates within the 21-bit key fields for any cell >= 2 mm.
 constexpr double kMaxCoord = 1000.0;
 
@@ -328,6 +335,9 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
       const double spread = options.max_width_m * options.max_width_m + r2;
       const double excess = line_angle - facing_budget -
                             (view_dist * view_dist > spread ? std::asin(std::sqrt(spread) / view_dist) : M_PI);
+      // excess > atan(r / a) <=> a > r / tan(excess) for excess in (0, pi/2).
+      const double exit_after =
+          excess <= 0.0 ? std::numeric_limits<double>::infinity() : excess >= 0.5 * M_PI ? 0.0 : r / std::tan(excess);
       double best_along = std::numeric_limits<double>::infinity();
       size_t best_q = m;
       std::int64_t px0 = 1, px1 = 0, py0 = 1, py1 = 0, pz0 = 1, pz1 = 0;   // previous box (empty)
@@ -336,12 +346,12 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
         if (t > best_along + 0.5 * r) break;
         // Every point with a < t - r/2 was in an earlier box; beyond that,
         // atan(r / a) <= atan(r / (t - r/2)).
-        if (excess > 0.0 && t > 0.5 * r && excess > std::atan(r / (t - 0.5 * r))) break;
+        if (t - 0.5 * r > exit_after) break;
         const Eigen::Vector3d c = p - t * n;
         const Eigen::Vector3d lo = (c.array() - half) * x.inv_cell, hi = (c.array() + half) * x.inv_cell;
-        const std::int64_t x0 = static_cast<std::int64_t>(std::floor(lo.x())), x1 = static_cast<std::int64_t>(std::floor(hi.x()));
-        const std::int64_t y0 = static_cast<std::int64_t>(std::floor(lo.y())), y1 = static_cast<std::int64_t>(std::floor(hi.y()));
-        const std::int64_t z0 = static_cast<std::int64_t>(std::floor(lo.z())), z1 = static_cast<std::int64_t>(std::floor(hi.z()));
+        const std::int64_t x0 = FloorToInt(lo.x()), x1 = FloorToInt(hi.x());
+        const std::int64_t y0 = FloorToInt(lo.y()), y1 = FloorToInt(hi.y());
+        const std::int64_t z0 = FloorToInt(lo.z()), z1 = FloorToInt(hi.z());
         if (x0 > x.cell_max[0] || x1 < x.cell_min[0] || y0 > x.cell_max[1] || y1 < x.cell_min[1] ||
             z0 > x.cell_max[2] || z1 < x.cell_min[2])
           break;
