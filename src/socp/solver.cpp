@@ -30,6 +30,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kStepFraction = 0.99;
+// Terminal phase: once the affine step reaches almost all the way (sigma below
+// kTerminalSigma), a step of 0.99 of the way to the boundary would cap the
+// reduction of the residuals at 100x per iteration; there the step goes to
+// kTerminalStepFraction of it (2000x per iteration).
+constexpr double kTerminalSigma = 1e-4;
+constexpr double kTerminalStepFraction = 0.9995;
 constexpr double kMinScale = 1e-4;  // bounds of the accumulated equilibration
 constexpr double kMaxScale = 1e4;
 constexpr double kInitialMargin = 1e-8;  // relative cone margin of the initial point
@@ -942,8 +948,9 @@ Result Solver::Impl::Run() {
     by = bs.dot(y);
     hz = hs.dot(z);
     sz = s.dot(z);
-    pobj = cx / tau;
-    dobj = (-by - hz) / tau;
+    // With the constant, as the final test judges the relative gap.
+    pobj = cx / tau + orig.objective_constant;
+    dobj = (-by - hz) / tau + orig.objective_constant;
     gap = sz / (tau * tau);
     // Certificates: normalised so that b'y + h'z = -1 (resp. c'x = -1).
     pinf = kInf;
@@ -1100,7 +1107,7 @@ Result Solver::Impl::Run() {
     alpha = std::min(MaxStep(s, ds), MaxStep(z, dz));
     if (dtau < 0.0) alpha = std::min(alpha, -tau / dtau);
     if (dkappa < 0.0) alpha = std::min(alpha, -kappa / dkappa);
-    alpha = std::min(1.0, kStepFraction * alpha);
+    alpha = std::min(1.0, (sigma < kTerminalSigma ? kTerminalStepFraction : kStepFraction) * alpha);
     if (verbose) std::fprintf(stderr, "    step %.3e sigma %.3e\n", alpha, sigma);
     if (!std::isfinite(alpha) || !(dtau == dtau)) { outcome = Outcome::kNumerical; break; }
     if (alpha < 1e-10) { outcome = Outcome::kStall; break; }

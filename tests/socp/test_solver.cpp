@@ -177,6 +177,30 @@ TEST(KnownAnswer, LargeScaledConeReachesFullAccuracy) {
   }
 }
 
+// The stopping test judges the relative gap on the objective with its constant,
+// as the final test does: with a constant that cancels most of an objective of
+// about 100, the iterations must go on until the gap is small relative to what
+// is left, and end kSolved rather than stop early and come back kAlmostSolved.
+TEST(KnownAnswer, ObjectiveConstantEntersTheGapTest) {
+  for (unsigned seed = 0; seed < 8; ++seed) {
+    auto k = MakeKnownProblem(12, 3, Cones{4, {3, 4}}, 300 + seed);
+    const double f = 100.0 / std::max(1.0, std::abs(k.optimum));
+    Problem p = k.problem;
+    p.c *= f;
+    const double optimum = k.optimum * f;
+    for (const double fraction : {0.05, 0.02, -0.03}) {
+      const double target = fraction * std::abs(optimum);
+      p.objective_constant = target - optimum;
+      SCOPED_TRACE(testing::Message() << "seed " << seed << " objective " << target);
+      const Result r = Solve(p);
+      ASSERT_EQ(r.status, Status::kSolved);
+      EXPECT_NEAR(r.primal_objective, target, 1e-6 * std::abs(optimum));
+      EXPECT_LE(r.primal_residual, 1e-8);
+      EXPECT_LE(r.dual_residual, 1e-8);
+    }
+  }
+}
+
 TEST(KnownAnswer, WithoutEquilibration) {
   auto k = MakeKnownProblem(10, 3, Cones{4, {3, 4}}, 12);
   Settings s;
