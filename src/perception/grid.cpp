@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -104,7 +106,10 @@ double PointGrid::SuggestKnnCell(const Eigen::Ref<const Eigen::Matrix3Xd>& point
   Eigen::Vector3d e = (hi - lo).cwiseMax(1e-9);
   std::sort(e.data(), e.data() + 3);
   // Surface assumption: the points cover about the area of the two largest extents.
-  const double target = std::max(2.0, 0.5 * k);
+  // About 3k points a cell: the k-th neighbour then lies inside the 3 x 3 x 3 block
+  // for nearly every query even where a sensor's density drops, and the search
+  // visits only the block cells nearer than the k-th distance.
+  const double target = std::max(2.0, 3.0 * k);
   double h = std::sqrt(target * e[1] * e[2] / double(n));
   for (int iter = 0; iter < 2; ++iter) {
     PointGrid g(points, h);
@@ -207,62 +212,200 @@ void PointGrid::Knn(const Eigen::Vector3f& q_world, int k, std::vector<int>* ids
   for (const auto& [d, j] : out) { ids->push_back(ids_[std::size_t(j)]); d2->push_back(d); }
 }
 
+namespace {
+
+// Max-heap of (squared distance, sorted index) holding the k best so far.
+class BoundedMaxHeap {
+ public:
+  explicit BoundedMaxHeap(int k) : k_(k) { items_.reserve(std::size_t(k)); }
+  void Clear() { items_.clear(); }
+  bool Full() const { return int(items_.size()) == k_; }
+  float Top() const { return items_.front().first; }
+  int size() const { return int(items_.size()); }
+  const std::pair<float, int>& operator[](int i) const { return items_[std::size_t(i)]; }
+  void Offer(float d2, int j) {
+    if (!Full()) {
+      items_.emplace_back(d2, j);
+      std::push_heap(items_.begin(), items_.end());
+    } else if (std::make_pair(d2, j) < items_.front()) {
+      ReplaceTop(d2, j);
+    }
+  }
+
+ private:
+  void ReplaceTop(float d2, int j) {
+    const std::pair<float, int> item(d2, j);
+    const int n = int(items_.size());
+    int i = 0;
+    while (true) {
+      int child = 2 * i + 1;
+      if (child >= n) break;
+      if (child + 1 < n && items_[std::size_t(child)] < items_[std::size_t(child + 1)]) ++child;
+      if (!(item < items_[std::size_t(child)])) break;
+      items_[std::size_t(i)] = items_[std::size_t(child)];
+      i = child;
+    }
+    items_[std::size_t(i)] = item;
+  }
+  int k_;
+  std::vector<std::pair<float, int>> items_;
+};
+
+}  // namespace
+
 void PointGrid::ForEachKnn(int k, int num_threads, const Visitor& visit) const {
   const std::int64_t num_cells = std::int64_t(cell_keys_.size());
   const int n = int(ids_.size());
   const int kk = std::min(k, n);
+  if (kk <= 0) return;
 #pragma omp parallel num_threads(num_threads)
   {
     int thread = 0;
 #ifdef _OPENMP
     thread = omp_get_thread_num();
 #endif
-    std::vector<int> cand, pending, next;
-    std::vector<float> cx, cy, cz;
-    std::vector<std::pair<float, int>> dist;
-    std::vector<int> nb_ids;
-    std::vector<float> nb_d2;
-#pragma omp for schedule(dynamic, 16)
+    // The occupied cells of the 3 x 3 x 3 block around the query's cell. Per
+    // query they are visited nearest box first and skipped once their box is
+    // farther than the current k-th neighbour; a query whose k-th distance
+    // reaches past the block (sparse regions) falls back to a ring search.
+    struct Block {
+      int begin, end;
+      int off[3];
+    };
+    std::vector<Block> block;
+    block.reserve(27);
+    float box_d2[27];
+    int order[27];
+    BoundedMaxHeap heap(kk);
+    std::vector<std::pair<float, int>> fallback;
+    std::vector<int> nb_ids(static_cast<std::size_t>(kk));
+    std::vector<float> nb_d2(static_cast<std::size_t>(kk));
+    const float h = float(cell_);
+    const float slack = 1e-5f * h;  // float rounding of the cell faces
+    std::vector<std::pair<float, int>> within;
+    float guess_d2 = 0.64f * h * h;  // squared k-th distance expected for the next query
+#pragma omp for schedule(dynamic, 32)
     for (std::int64_t c = 0; c < num_cells; ++c) {
       const std::int64_t key = std::int64_t(cell_keys_[std::size_t(c)]);
       const std::int64_t ix = key % dims_[0], iy = (key / dims_[0]) % dims_[1], iz = key / (dims_[0] * dims_[1]);
-      const float lo[3] = {float(ix * cell_), float(iy * cell_), float(iz * cell_)};
-      const float h = float(cell_);
-      pending.clear();
-      for (int s = cell_start_[std::size_t(c)]; s < cell_start_[std::size_t(c) + 1]; ++s) pending.push_back(s);
-      // Rings of cells around this cell, gathered once for all its queries;
-      // a query whose k-th distance exceeds the ring's reach waits for the next ring.
-      for (int ring = 1; !pending.empty(); ++ring) {
-        Gather(ix, iy, iz, ring, &cand);
-        const std::size_t m = cand.size();
-        const bool all = int(m) == n;
-        cx.resize(m); cy.resize(m); cz.resize(m); dist.resize(m);
-        for (std::size_t j = 0; j < m; ++j) {
-          cx[j] = x_[std::size_t(cand[j])]; cy[j] = y_[std::size_t(cand[j])]; cz[j] = z_[std::size_t(cand[j])];
-        }
-        next.clear();
-        for (int s : pending) {
-          const float qx = x_[std::size_t(s)], qy = y_[std::size_t(s)], qz = z_[std::size_t(s)];
-          if (int(m) < kk) { next.push_back(s); continue; }
-          for (std::size_t j = 0; j < m; ++j) {
-            const float dx = cx[j] - qx, dy = cy[j] - qy, dz = cz[j] - qz;
-            dist[j] = {dx * dx + dy * dy + dz * dz, int(j)};
+      const float lo[3] = {float(double(ix) * cell_), float(double(iy) * cell_), float(double(iz) * cell_)};
+      block.clear();
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const std::int64_t nc = Lookup(ix + dx, iy + dy, iz + dz);
+            if (nc >= 0) block.push_back({cell_start_[std::size_t(nc)], cell_start_[std::size_t(nc) + 1], {dx, dy, dz}});
           }
-          std::nth_element(dist.begin(), dist.begin() + (kk - 1), dist.end());
-          const float kth = dist[std::size_t(kk - 1)].first;
-          const float bound = float(ring - 1) * h + h +
-                              std::min({qx - lo[0], lo[0] + h - qx, qy - lo[1], lo[1] + h - qy, qz - lo[2], lo[2] + h - qz});
-          if (!(kth <= bound * bound) && !all) { next.push_back(s); continue; }
-          nb_ids.resize(std::size_t(kk));
-          nb_d2.resize(std::size_t(kk));
+      const int nb = int(block.size());
+      for (int s = cell_start_[std::size_t(c)]; s < cell_start_[std::size_t(c) + 1]; ++s) {
+        const float q[3] = {x_[std::size_t(s)], y_[std::size_t(s)], z_[std::size_t(s)]};
+        float below[3], above[3];  // distances to the own cell's lower and upper faces
+        for (int a = 0; a < 3; ++a) {
+          below[a] = std::max(0.0f, q[a] - lo[a] - slack);
+          above[a] = std::max(0.0f, lo[a] + h - q[a] - slack);
+        }
+        for (int b = 0; b < nb; ++b) {
+          float d2 = 0;
+          for (int a = 0; a < 3; ++a) {
+            const int o = block[std::size_t(b)].off[a];
+            const float d = o < 0 ? below[a] : (o > 0 ? above[a] : 0.0f);
+            d2 += d * d;
+          }
+          box_d2[b] = d2;
+          int i = b;  // insertion sort by box distance
+          while (i > 0 && box_d2[order[i - 1]] > d2) { order[i] = order[i - 1]; --i; }
+          order[i] = b;
+        }
+        // Fast path: every block point within a guessed radius (the previous
+        // query's k-th distance, widened) is collected and the k nearest
+        // selected; exact when at least k fall inside and the radius stays
+        // inside the block. Neighbouring queries have similar radii, so one
+        // pass usually suffices. Otherwise: the bounded heap and ring search.
+        const float face = std::min({below[0], below[1], below[2], above[0], above[1], above[2]});
+        const float reach1 = h + face;
+        bool fast = false;
+        for (float t2 = guess_d2; t2 <= reach1 * reach1; t2 *= 2.0f) {
+          within.clear();
+          for (int t = 0; t < nb; ++t) {
+            const int b = order[t];
+            if (box_d2[b] > t2) break;
+            for (int j = block[std::size_t(b)].begin; j < block[std::size_t(b)].end; ++j) {
+              const float dx = x_[std::size_t(j)] - q[0], dy = y_[std::size_t(j)] - q[1], dz = z_[std::size_t(j)] - q[2];
+              const float d2 = dx * dx + dy * dy + dz * dz;
+              if (d2 <= t2) within.emplace_back(d2, j);
+            }
+          }
+          if (int(within.size()) < kk) continue;
+          if (int(within.size()) > kk) std::nth_element(within.begin(), within.begin() + (kk - 1), within.end());
+          guess_d2 = std::max(1e-30f, within[std::size_t(kk - 1)].first * 1.3f);
           for (int j = 0; j < kk; ++j) {
-            nb_ids[std::size_t(j)] = ids_[std::size_t(cand[std::size_t(dist[std::size_t(j)].second)])];
-            nb_d2[std::size_t(j)] = dist[std::size_t(j)].first;
+            nb_ids[std::size_t(j)] = ids_[std::size_t(within[std::size_t(j)].second)];
+            nb_d2[std::size_t(j)] = within[std::size_t(j)].first;
           }
-          visit(ids_[std::size_t(s)], nb_ids.data(), nb_d2.data(), kk, thread);
+          fast = true;
+          break;
         }
-        pending.swap(next);
-        if (all) break;  // every point was a candidate: nothing more to gather
+        if (fast) {
+          visit(ids_[std::size_t(s)], nb_ids.data(), nb_d2.data(), kk, thread);
+          continue;
+        }
+        heap.Clear();
+        for (int t = 0; t < nb; ++t) {
+          const int b = order[t];
+          if (heap.Full() && box_d2[b] > heap.Top()) break;
+          for (int j = block[std::size_t(b)].begin; j < block[std::size_t(b)].end; ++j) {
+            const float dx = x_[std::size_t(j)] - q[0], dy = y_[std::size_t(j)] - q[1], dz = z_[std::size_t(j)] - q[2];
+            const float d2 = dx * dx + dy * dy + dz * dz;
+            if (!heap.Full() || d2 < heap.Top()) heap.Offer(d2, j);
+          }
+        }
+        // Points outside the ring-r block are at least r h + the nearest face distance away;
+        // widen ring by ring, looking up only the shell cells whose box is near enough.
+        bool done = false;
+        for (int ring = 1;; ++ring) {
+          const float reach = float(ring) * h + face;
+          if (heap.Full() && heap.Top() <= reach * reach) { done = true; break; }
+          const int next = ring + 1;
+          const std::int64_t side = 2 * next + 1;
+          if (side * side * side > 4 * num_cells + 64) break;  // very sparse: the exhaustive search below
+          bool covers_all = true;
+          const std::int64_t ic[3] = {ix, iy, iz};
+          for (int a = 0; a < 3; ++a) covers_all = covers_all && ic[a] - next <= 0 && ic[a] + next >= dims_[a] - 1;
+          for (int dz = -next; dz <= next; ++dz)
+            for (int dy = -next; dy <= next; ++dy)
+              for (int dx = -next; dx <= next; dx += (std::abs(dz) == next || std::abs(dy) == next) ? 1 : 2 * next) {
+                const int off[3] = {dx, dy, dz};
+                float d2 = 0;
+                for (int a = 0; a < 3; ++a) {
+                  const float d = off[a] < 0 ? below[a] + float(-off[a] - 1) * h
+                                             : (off[a] > 0 ? above[a] + float(off[a] - 1) * h : 0.0f);
+                  d2 += d * d;
+                }
+                if (heap.Full() && d2 > heap.Top()) continue;
+                const std::int64_t nc = Lookup(ix + dx, iy + dy, iz + dz);
+                if (nc < 0) continue;
+                for (int j = cell_start_[std::size_t(nc)]; j < cell_start_[std::size_t(nc) + 1]; ++j) {
+                  const float ex = x_[std::size_t(j)] - q[0], ey = y_[std::size_t(j)] - q[1], ez = z_[std::size_t(j)] - q[2];
+                  const float e2 = ex * ex + ey * ey + ez * ez;
+                  if (!heap.Full() || e2 < heap.Top()) heap.Offer(e2, j);
+                }
+              }
+          if (covers_all) { done = heap.Full(); break; }
+        }
+        if (done) {
+          guess_d2 = std::max(1e-30f, heap.Top() * 1.3f);
+          for (int j = 0; j < kk; ++j) {
+            nb_ids[std::size_t(j)] = ids_[std::size_t(heap[j].second)];
+            nb_d2[std::size_t(j)] = heap[j].first;
+          }
+        } else {
+          ExactKnn(Eigen::Vector3f(q[0], q[1], q[2]), kk, 2, &fallback);
+          for (int j = 0; j < kk; ++j) {
+            nb_ids[std::size_t(j)] = ids_[std::size_t(fallback[std::size_t(j)].second)];
+            nb_d2[std::size_t(j)] = fallback[std::size_t(j)].first;
+          }
+        }
+        visit(ids_[std::size_t(s)], nb_ids.data(), nb_d2.data(), kk, thread);
       }
     }
   }

@@ -17,8 +17,9 @@ class PointGrid {
   /// it is enlarged when the bounding box would need more than 2^21 cells a side.
   PointGrid(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double cell_m);
 
-  /// A cell edge suited to k-nearest queries on surface-like data (about k/2
-  /// points a cell), found from the bounding box and one occupancy measurement.
+  /// A cell edge suited to k-nearest queries on surface-like data (about 3 k
+  /// points a cell, point-weighted), found from the bounding box and up to two
+  /// occupancy measurements.
   static double SuggestKnnCell(const Eigen::Ref<const Eigen::Matrix3Xd>& points, int k);
 
   /// Neighbour callback: query (input index), neighbour input indices and
@@ -26,7 +27,11 @@ class PointGrid {
   using Visitor = std::function<void(Eigen::Index query, const int* ids, const float* d2, int count, int thread)>;
 
   /// Exact k nearest neighbours (the point itself included) of every indexed
-  /// point; fewer than k when the cloud has fewer points. Parallel over cells.
+  /// point; fewer than k when the cloud has fewer points. Parallel over cells
+  /// (points sorted by cell, so each thread works on a compact region). Per
+  /// query: the 3 x 3 x 3 block's cells nearest box first, points within a
+  /// guessed radius (the previous query's k-th distance) selected; a bounded
+  /// heap and ring search where that guess or the block falls short.
   void ForEachKnn(int k, int num_threads, const Visitor& visit) const;
 
   /// All indexed points within radius_m of every indexed point (itself included).
