@@ -33,10 +33,16 @@ inline double MaxStepSoc(const double* u, const double* du, int size) {
   if (size == 1) return du[0] < 0.0 ? -u[0] / du[0] : kInf;
   // f(alpha) = a alpha^2 + 2 b alpha + c: the cone's J-norm along the ray.
   double a = du[0] * du[0], b = u[0] * du[0], c = u[0] * u[0];
-  for (int i = 1; i < size; ++i) {
-    a -= du[i] * du[i];
-    b -= u[i] * du[i];
-    c -= u[i] * u[i];
+  if (size == 3) {  // friction cones, unrolled
+    a -= du[1] * du[1] + du[2] * du[2];
+    b -= u[1] * du[1] + u[2] * du[2];
+    c -= u[1] * u[1] + u[2] * u[2];
+  } else {
+    for (int i = 1; i < size; ++i) {
+      a -= du[i] * du[i];
+      b -= u[i] * du[i];
+      c -= u[i] * u[i];
+    }
   }
   if (c <= 0.0) return 0.0;
   double best = kInf;

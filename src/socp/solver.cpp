@@ -699,6 +699,14 @@ namespace {
 // o = W v (or W^{-1} v) for one second-order cone with normalised scaling point
 // w and scale eta; o and v must not alias.
 void ApplyWSoc(const double* w, double eta, int size, const double* v, double* o, bool inverse) {
+  if (size == 3 && !inverse) {  // friction cones: the common case, unrolled
+    const double dot = w[1] * v[1] + w[2] * v[2];
+    const double f = v[0] + dot / (1.0 + w[0]);
+    o[0] = eta * (w[0] * v[0] + dot);
+    o[1] = eta * (v[1] + f * w[1]);
+    o[2] = eta * (v[2] + f * w[2]);
+    return;
+  }
   double dot = 0.0;
   for (int i = 1; i < size; ++i) dot += w[i] * v[i];
   const double sgn = inverse ? -1.0 : 1.0;
