@@ -77,7 +77,11 @@ struct Settings {
   double static_regularization = 1e-8;      ///< delta added to the KKT diagonal, >= 0
   double dynamic_regularization_eps = 1e-13;///< pivots below this are bumped, >= 0
   double dynamic_regularization_delta = 2e-7; ///< bumped pivots become +-delta, > 0
-  int iterative_refinement_steps = 10;      ///< max refinement steps per solve, >= 0
+  /// Max iterative-refinement steps per KKT solve, >= 0. Refinement (against the
+  /// matrix without static regularisation) runs near convergence and only once
+  /// a step's linear residuals have missed the exact Newton prediction by more
+  /// than 2x (plus 1% of tol_feas): on well-conditioned problems it never runs.
+  int iterative_refinement_steps = 10;
   double iterative_refinement_tol = 1e-12;  ///< stop refining below this residual, > 0
   int dense_cone_max_size = 32;             ///< cones up to this size use a dense scaling block; larger use the sparse expansion
   bool verbose = false;                     ///< the library never prints unless this is set (to stderr)
