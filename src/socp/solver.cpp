@@ -212,6 +212,7 @@ struct Solver::Impl {
   // Iterates and work (scaled space).
   Eigen::VectorXd x, y, z, s, dx, dy, dz, ds, x1, y1, z1, neg_cs;
   Eigen::VectorXd rx, ry, rz, lambda, wbar, eta, ws1, ws2, ws3, rhs_x, rhs_y, rhs_z, dsa, dza;
+  Eigen::VectorXd inv_1pw0;  // per cone: 1 / (1 + wbar_0), for applying W
   std::vector<double> kkt_rhs, kkt_sol, kkt_rhs_f, kkt_sol_f, kkt_rhs2, kkt_sol2, kkt_res, kkt_corr;
   double tau = 1, kappa = 1;
   // Best iterate seen (by the largest relative residual/gap), returned when the
@@ -481,6 +482,7 @@ void Solver::Impl::BuildKkt() {
   lambda.setZero(m); wbar.setZero(m); ws1.setZero(m); ws2.setZero(m); ws3.setZero(m);
   rhs_z.setZero(m); dsa.setZero(m); dza.setZero(m);
   eta.setOnes(static_cast<int>(socs.size()));
+  inv_1pw0.setConstant(static_cast<int>(socs.size()), 0.5);
   best_x.setZero(n); best_y.setZero(p); best_z.setZero(m); best_s.setZero(m);
   kkt_rhs.assign(nk, 0.0);
   kkt_sol.assign(nk, 0.0);
@@ -698,10 +700,12 @@ void Solver::Impl::SolveFixedAndSecond(Eigen::VectorXd& ox1, Eigen::VectorXd& oy
 namespace {
 // o = W v (or W^{-1} v) for one second-order cone with normalised scaling point
 // w and scale eta; o and v must not alias.
-void ApplyWSoc(const double* w, double eta, int size, const double* v, double* o, bool inverse) {
+// inv_1pw0 = 1 / (1 + w[0]), computed once per scaling.
+void ApplyWSoc(const double* w, double eta, double inv_1pw0, int size, const double* v, double* o,
+               bool inverse) {
   if (size == 3 && !inverse) {  // friction cones: the common case, unrolled
     const double dot = w[1] * v[1] + w[2] * v[2];
-    const double f = v[0] + dot / (1.0 + w[0]);
+    const double f = v[0] + dot * inv_1pw0;
     o[0] = eta * (w[0] * v[0] + dot);
     o[1] = eta * (v[1] + f * w[1]);
     o[2] = eta * (v[2] + f * w[2]);
@@ -712,7 +716,7 @@ void ApplyWSoc(const double* w, double eta, int size, const double* v, double* o
   const double sgn = inverse ? -1.0 : 1.0;
   const double sc = inverse ? 1.0 / eta : eta;
   const double o0 = w[0] * v[0] + sgn * dot;
-  const double f = sgn * v[0] + dot / (1.0 + w[0]);
+  const double f = sgn * v[0] + dot * inv_1pw0;
   o[0] = sc * o0;
   for (int i = 1; i < size; ++i) o[i] = sc * (v[i] + f * w[i]);
 }
@@ -734,8 +738,8 @@ void Solver::Impl::ExactConeResidual(const double* sol, double* res) {
                 kx[slot_vec[c.vec_slot + c.size + i]] * tu;
     }
     const double* w = wbar.data() + c.offset;
-    ApplyWSoc(w, eta[ci], c.size, cone_in.data(), cone_out.data(), false);
-    ApplyWSoc(w, eta[ci], c.size, cone_out.data(), cone_in.data(), false);
+    ApplyWSoc(w, eta[ci], inv_1pw0[ci], c.size, cone_in.data(), cone_out.data(), false);
+    ApplyWSoc(w, eta[ci], inv_1pw0[ci], c.size, cone_out.data(), cone_in.data(), false);
     for (int i = 0; i < c.size; ++i) res[pinv[base + i]] += cone_in[i];  // row: G x - W'W z
     res[pinv[c.extra]] = 0.0;
     res[pinv[c.extra + 1]] = 0.0;
@@ -754,7 +758,8 @@ void Solver::Impl::ApplyW(const Eigen::VectorXd& in, Eigen::VectorXd& out, bool 
   }
   for (size_t ci = 0; ci < socs.size(); ++ci) {
     const Soc& c = socs[ci];
-    ApplyWSoc(wbar.data() + c.offset, eta[ci], c.size, in.data() + c.offset, out.data() + c.offset, inverse);
+    ApplyWSoc(wbar.data() + c.offset, eta[ci], inv_1pw0[ci], c.size, in.data() + c.offset, out.data() + c.offset,
+              inverse);
   }
 }
 
@@ -822,8 +827,8 @@ double Solver::Impl::MaxStep(const Eigen::VectorXd& v, const Eigen::VectorXd& dv
 bool Solver::Impl::ComputeScaling() {
   for (int i = 0; i < nonneg; ++i) {
     if (!(s[i] > 0.0) || !(z[i] > 0.0)) return false;
-    wbar[i] = std::sqrt(s[i] / z[i]);
     lambda[i] = std::sqrt(s[i] * z[i]);
+    wbar[i] = s[i] / lambda[i];  // sqrt(s / z)
   }
   for (size_t ci = 0; ci < socs.size(); ++ci) {
     const Soc& c = socs[ci];
@@ -840,19 +845,20 @@ bool Solver::Impl::ComputeScaling() {
     const double zres = (zv[0] - z1n) * (zv[0] + z1n);
     if (!(sres > 0.0) || !(zres > 0.0) || !(sv[0] > 0.0) || !(zv[0] > 0.0)) return false;
     const double sn = std::sqrt(sres), zn = std::sqrt(zres);
+    const double inv_sn = 1.0 / sn, inv_zn = 1.0 / zn;
     double dot = 0.0;  // sbar' zbar
     for (int i = 0; i < c.size; ++i) dot += sv[i] * zv[i];
-    dot /= sn * zn;
-    const double gamma = std::sqrt(0.5 * (1.0 + dot));
+    dot *= inv_sn * inv_zn;
+    const double inv_2gamma = 0.5 / std::sqrt(0.5 * (1.0 + dot));
     double* w = wbar.data() + c.offset;
-    w[0] = (sv[0] / sn + zv[0] / zn) / (2.0 * gamma);
     double w1sq = 0.0;
     for (int i = 1; i < c.size; ++i) {
-      w[i] = (sv[i] / sn - zv[i] / zn) / (2.0 * gamma);
+      w[i] = (sv[i] * inv_sn - zv[i] * inv_zn) * inv_2gamma;
       w1sq += w[i] * w[i];
     }
     w[0] = std::sqrt(1.0 + w1sq);  // keeps w'Jw = 1 exactly
-    eta[ci] = std::sqrt(sn / zn);
+    inv_1pw0[ci] = 1.0 / (1.0 + w[0]);
+    eta[ci] = std::sqrt(sn * inv_zn);
   }
   // lambda = W z for the cones.
   if (!socs.empty()) {
