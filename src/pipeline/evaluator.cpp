@@ -230,7 +230,6 @@ GraspResult Evaluator::EvaluateCandidate(const Eigen::Matrix4d& X_BG, int candid
   try {
     input.Validate();
     r.metrics.required_force.push_back(mechanics::EvaluateRequiredForce(input, gravity, &metrics_ws));
-    if (options_.compute_force_closure) r.metrics.force_closure = mechanics::EvaluateForceClosure(input, &metrics_ws);
     if (input.contacts.size() == 2) r.metrics.antipodal = mechanics::EvaluateAntipodal(input);
   } catch (const std::invalid_argument&) {
     // Contacts the mechanics cannot use (coincident points, zero normal).
@@ -246,6 +245,16 @@ GraspResult Evaluator::EvaluateCandidate(const Eigen::Matrix4d& X_BG, int candid
   if (!(rf.max_normal_force_n <= max_grip_force_n_)) {
     r.status = GraspStatus::kCannotHold;
     return r;
+  }
+  // The margin only describes grasps that hold (on single views most scored
+  // candidates cannot hold, and their second SOCP would decide nothing).
+  if (options_.compute_force_closure) {
+    try {
+      r.metrics.force_closure = mechanics::EvaluateForceClosure(input, &metrics_ws);
+    } catch (const std::invalid_argument&) {
+      r.status = GraspStatus::kDegenerateNormals;
+      return r;
+    }
   }
   std::vector<double> angles;
   if (r.metrics.antipodal) angles.assign(r.metrics.antipodal->angles_rad.begin(), r.metrics.antipodal->angles_rad.end());

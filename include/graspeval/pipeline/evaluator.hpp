@@ -85,8 +85,9 @@ struct EvaluatorOptions {
   /// Largest normal force a finger may apply, newtons (> 0); a grasp needing
   /// more is cannot_hold. Default: DefaultMaxGripForce(gripper.name).
   std::optional<double> max_grip_force_n;
-  /// Compute the force-closure margin (one SOCP per grasp with contacts). The
-  /// required force is always computed: it decides the status and the score.
+  /// Compute the force-closure margin (one SOCP) for the grasps that hold
+  /// (status ok); rejected grasps carry no force-closure metric. The required
+  /// force is always computed: it decides the status and the score.
   bool compute_force_closure = true;
   /// Collision and contact search settings. Default: the collision stage's,
   /// with contact_band_m = 0.001 (DefaultGeometryOptions()).
