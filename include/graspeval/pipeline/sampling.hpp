@@ -91,7 +91,8 @@ struct Candidate {
 /// The sampler with its point index built once (the Evaluator keeps one): the
 /// points with finite coordinates and normals, minus the support-plane band,
 /// stored in grid-cell order on a grid of cell 2 line_radius_m. Immutable;
-/// Sample() is const and may run concurrently. Memory: about 56 bytes a point.
+/// Sample() is const and may run concurrently. Memory: about 56 bytes a point,
+/// plus 2 to 4 bytes an occupied cell for a cell filter.
 class AntipodalSampler {
  public:
   /// Builds the index from the index fields of `index_options` (line_radius_m,
