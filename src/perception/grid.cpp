@@ -106,10 +106,10 @@ double PointGrid::SuggestKnnCell(const Eigen::Ref<const Eigen::Matrix3Xd>& point
   Eigen::Vector3d e = (hi - lo).cwiseMax(1e-9);
   std::sort(e.data(), e.data() + 3);
   // Surface assumption: the points cover about the area of the two largest extents.
-  // About 3k points a cell: the k-th neighbour then lies inside the 3 x 3 x 3 block
+  // About 2k points a cell: the k-th neighbour then lies inside the 3 x 3 x 3 block
   // for nearly every query even where a sensor's density drops, and the search
   // visits only the block cells nearer than the k-th distance.
-  const double target = std::max(2.0, 3.0 * k);
+  const double target = std::max(2.0, 2.0 * k);
   double h = std::sqrt(target * e[1] * e[2] / double(n));
   for (int iter = 0; iter < 2; ++iter) {
     PointGrid g(points, h);
@@ -282,7 +282,10 @@ void PointGrid::ForEachKnn(int k, int num_threads, const Visitor& visit) const {
     std::vector<float> nb_d2(static_cast<std::size_t>(kk));
     const float h = float(cell_);
     const float slack = 1e-5f * h;  // float rounding of the cell faces
-    std::vector<std::pair<float, int>> within;
+    std::vector<float> within_d2;  // candidate buffers, sized to the block's points
+    std::vector<int> within_j;
+    std::vector<float> cell_d2;
+    std::vector<std::pair<float, int>> sel;
     float guess_d2 = 0.64f * h * h;  // squared k-th distance expected for the next query
 #pragma omp for schedule(dynamic, 32)
     for (std::int64_t c = 0; c < num_cells; ++c) {
@@ -297,6 +300,12 @@ void PointGrid::ForEachKnn(int k, int num_threads, const Visitor& visit) const {
             if (nc >= 0) block.push_back({cell_start_[std::size_t(nc)], cell_start_[std::size_t(nc) + 1], {dx, dy, dz}});
           }
       const int nb = int(block.size());
+      std::size_t block_points = 0;
+      for (const Block& bl : block) block_points += std::size_t(bl.end - bl.begin);
+      if (within_d2.size() < block_points) { within_d2.resize(block_points); within_j.resize(block_points); }
+      std::size_t largest_cell = 0;
+      for (const Block& bl : block) largest_cell = std::max(largest_cell, std::size_t(bl.end - bl.begin));
+      if (cell_d2.size() < largest_cell) cell_d2.resize(largest_cell);
       for (int s = cell_start_[std::size_t(c)]; s < cell_start_[std::size_t(c) + 1]; ++s) {
         const float q[3] = {x_[std::size_t(s)], y_[std::size_t(s)], z_[std::size_t(s)]};
         float below[3], above[3];  // distances to the own cell's lower and upper faces
@@ -312,9 +321,6 @@ void PointGrid::ForEachKnn(int k, int num_threads, const Visitor& visit) const {
             d2 += d * d;
           }
           box_d2[b] = d2;
-          int i = b;  // insertion sort by box distance
-          while (i > 0 && box_d2[order[i - 1]] > d2) { order[i] = order[i - 1]; --i; }
-          order[i] = b;
         }
         // Fast path: every block point within a guessed radius (the previous
         // query's k-th distance, widened) is collected and the k nearest
@@ -325,29 +331,62 @@ void PointGrid::ForEachKnn(int k, int num_threads, const Visitor& visit) const {
         const float reach1 = h + face;
         bool fast = false;
         for (float t2 = guess_d2; t2 <= reach1 * reach1; t2 *= 2.0f) {
-          within.clear();
-          for (int t = 0; t < nb; ++t) {
-            const int b = order[t];
-            if (box_d2[b] > t2) break;
-            for (int j = block[std::size_t(b)].begin; j < block[std::size_t(b)].end; ++j) {
-              const float dx = x_[std::size_t(j)] - q[0], dy = y_[std::size_t(j)] - q[1], dz = z_[std::size_t(j)] - q[2];
-              const float d2 = dx * dx + dy * dy + dz * dz;
-              if (d2 <= t2) within.emplace_back(d2, j);
+          // Branch-free compaction: every point is written, the count advances when inside.
+          int m = 0;
+          float* wd = within_d2.data();
+          int* wj = within_j.data();
+          for (int b = 0; b < nb; ++b) {
+            if (box_d2[b] > t2) continue;
+            // Distances first (a loop the compiler vectorises), then the compaction.
+            const int j0 = block[std::size_t(b)].begin, len = block[std::size_t(b)].end - j0;
+            const float* px = x_.data() + j0;
+            const float* py = y_.data() + j0;
+            const float* pz = z_.data() + j0;
+            float* dist = cell_d2.data();
+            for (int i = 0; i < len; ++i) {
+              const float dx = px[i] - q[0], dy = py[i] - q[1], dz = pz[i] - q[2];
+              dist[i] = dx * dx + dy * dy + dz * dz;
+            }
+            for (int i = 0; i < len; ++i) {
+              wd[m] = dist[i];
+              wj[m] = j0 + i;
+              m += dist[i] <= t2 ? 1 : 0;
             }
           }
-          if (int(within.size()) < kk) continue;
-          if (int(within.size()) > kk) std::nth_element(within.begin(), within.begin() + (kk - 1), within.end());
-          guess_d2 = std::max(1e-30f, within[std::size_t(kk - 1)].first * 1.3f);
-          for (int j = 0; j < kk; ++j) {
-            nb_ids[std::size_t(j)] = ids_[std::size_t(within[std::size_t(j)].second)];
-            nb_d2[std::size_t(j)] = within[std::size_t(j)].first;
+          if (m < kk) continue;
+          // Drop the m - k farthest: a few passes when the guess was close, else a selection.
+          if (m - kk <= 4) {
+            while (m > kk) {
+              int far = 0;
+              for (int i = 1; i < m; ++i) far = wd[i] > wd[far] ? i : far;
+              --m;
+              wd[far] = wd[m];
+              wj[far] = wj[m];
+            }
+          } else {
+            sel.resize(std::size_t(m));
+            for (int i = 0; i < m; ++i) sel[std::size_t(i)] = {wd[i], wj[i]};
+            std::nth_element(sel.begin(), sel.begin() + (kk - 1), sel.end());
+            for (int i = 0; i < kk; ++i) { wd[i] = sel[std::size_t(i)].first; wj[i] = sel[std::size_t(i)].second; }
           }
+          float kth = 0;
+          for (int j = 0; j < kk; ++j) {
+            nb_ids[std::size_t(j)] = ids_[std::size_t(wj[j])];
+            nb_d2[std::size_t(j)] = wd[j];
+            kth = std::max(kth, wd[j]);
+          }
+          guess_d2 = std::max(1e-30f, kth * 1.15f);
           fast = true;
           break;
         }
         if (fast) {
           visit(ids_[std::size_t(s)], nb_ids.data(), nb_d2.data(), kk, thread);
           continue;
+        }
+        for (int b = 0; b < nb; ++b) {  // insertion sort by box distance
+          int i = b;
+          while (i > 0 && box_d2[order[i - 1]] > box_d2[b]) { order[i] = order[i - 1]; --i; }
+          order[i] = b;
         }
         heap.Clear();
         for (int t = 0; t < nb; ++t) {
@@ -393,7 +432,7 @@ void PointGrid::ForEachKnn(int k, int num_threads, const Visitor& visit) const {
           if (covers_all) { done = heap.Full(); break; }
         }
         if (done) {
-          guess_d2 = std::max(1e-30f, heap.Top() * 1.3f);
+          guess_d2 = std::max(1e-30f, heap.Top() * 1.15f);
           for (int j = 0; j < kk; ++j) {
             nb_ids[std::size_t(j)] = ids_[std::size_t(heap[j].second)];
             nb_d2[std::size_t(j)] = heap[j].first;

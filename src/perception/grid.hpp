@@ -17,7 +17,7 @@ class PointGrid {
   /// it is enlarged when the bounding box would need more than 2^21 cells a side.
   PointGrid(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double cell_m);
 
-  /// A cell edge suited to k-nearest queries on surface-like data (about 3 k
+  /// A cell edge suited to k-nearest queries on surface-like data (about 2 k
   /// points a cell, point-weighted), found from the bounding box and up to two
   /// occupancy measurements.
   static double SuggestKnnCell(const Eigen::Ref<const Eigen::Matrix3Xd>& points, int k);
