@@ -36,6 +36,13 @@ constexpr double kStepFraction = 0.99;
 // kTerminalStepFraction of it (2000x per iteration).
 constexpr double kTerminalSigma = 1e-4;
 constexpr double kTerminalStepFraction = 0.9995;
+// Centrality corrector: tried when the combined step to the boundary is below
+// kCorrectorBelow; aims at that step plus kCorrectorReach; kept when the step
+// grows by kCorrectorGain at least.
+constexpr double kCorrectorBelow = 0.7;
+constexpr double kCorrectorReach = 0.3;
+constexpr double kCorrectorBox[2] = {0.1, 10.0};
+constexpr double kCorrectorGain = 1.01;
 constexpr double kMinScale = 1e-4;  // bounds of the accumulated equilibration
 constexpr double kMaxScale = 1e4;
 constexpr double kInitialMargin = 1e-8;  // relative cone margin of the initial point
@@ -213,6 +220,8 @@ struct Solver::Impl {
   Eigen::VectorXd x, y, z, s, dx, dy, dz, ds, x1, y1, z1, neg_cs;
   Eigen::VectorXd rx, ry, rz, lambda, wbar, eta, ws1, ws2, ws3, rhs_x, rhs_y, rhs_z, dsa, dza;
   Eigen::VectorXd inv_1pw0;  // per cone: 1 / (1 + wbar_0), for applying W
+  // Centrality corrector work: its direction and the trial products.
+  Eigen::VectorXd cx_, cy_, cz_, cs_, cw1, cw2, cw3, zero_n, zero_p;
   std::vector<double> kkt_rhs, kkt_sol, kkt_rhs_f, kkt_sol_f, kkt_rhs2, kkt_sol2, kkt_res, kkt_corr;
   double tau = 1, kappa = 1;
   // Best iterate seen (by the largest relative residual/gap), returned when the
@@ -481,6 +490,8 @@ void Solver::Impl::BuildKkt() {
   z.setZero(m); s.setZero(m); dz.setZero(m); ds.setZero(m); z1.setZero(m); rz.setZero(m);
   lambda.setZero(m); wbar.setZero(m); ws1.setZero(m); ws2.setZero(m); ws3.setZero(m);
   rhs_z.setZero(m); dsa.setZero(m); dza.setZero(m);
+  cx_.setZero(n); cy_.setZero(p); cz_.setZero(m); cs_.setZero(m); cw1.setZero(m); cw2.setZero(m); cw3.setZero(m);
+  zero_n.setZero(n); zero_p.setZero(p);
   eta.setOnes(static_cast<int>(socs.size()));
   inv_1pw0.setConstant(static_cast<int>(socs.size()), 0.5);
   best_x.setZero(n); best_y.setZero(p); best_z.setZero(m); best_s.setZero(m);
@@ -1121,6 +1132,69 @@ Result Solver::Impl::Run() {
     alpha = std::min(MaxStep(s, ds), MaxStep(z, dz));
     if (dtau < 0.0) alpha = std::min(alpha, -tau / dtau);
     if (dkappa < 0.0) alpha = std::min(alpha, -kappa / dkappa);
+    // A short combined step means that some complementarity products fell far
+    // out of proportion to sigma mu (thin feasible sets, such as the torsion
+    // bounds of soft fingers, do this): one centrality corrector (Gondzio's)
+    // aims the products at a longer trial step back into
+    // [kCorrectorBox[0], kCorrectorBox[1]] sigma mu, and is kept only if the step
+    // grows. Its right-hand side has no linear residual, so the residuals still
+    // fall as predicted.
+    if (!any_expanded && alpha < kCorrectorBelow) {
+      const double alpha_t = std::min(1.0, alpha + kCorrectorReach);
+      const double smu = sigma * mu, lo = kCorrectorBox[0] * smu, hi = kCorrectorBox[1] * smu;
+      // Trial scaled iterates lambda + alpha_t W^{-1} ds and lambda + alpha_t W dz.
+      ApplyW(dz, cw1, false);
+      cw3 = ws2 - cw1;  // W^{-1} ds
+      cw1 = lambda + alpha_t * cw1;
+      cw3 = lambda + alpha_t * cw3;
+      JordanProduct(cw3, cw1, cw2);  // trial complementarity products
+      // Target: their eigenvalues moved into [lo, hi].
+      for (int i = 0; i < nonneg; ++i) {
+        const double v = cw2[i];
+        cw3[i] = std::max(std::clamp(v, lo, hi) - v, -hi);
+      }
+      for (const Soc& c : socs) {
+        const double* pv = cw2.data() + c.offset;
+        double* t = cw3.data() + c.offset;
+        double nr = 0.0;
+        for (int i = 1; i < c.size; ++i) nr += pv[i] * pv[i];
+        nr = std::sqrt(nr);
+        const double l1 = pv[0] + nr, l2 = pv[0] - nr;
+        const double t1 = std::max(std::clamp(l1, lo, hi) - l1, -hi);
+        const double t2 = std::max(std::clamp(l2, lo, hi) - l2, -hi);
+        t[0] = 0.5 * (t1 + t2);
+        // Equal eigenvalues (nr = 0) get equal corrections: no vector part.
+        const double f = nr > 0.0 ? 0.5 * (t1 - t2) / nr : 0.0;
+        for (int i = 1; i < c.size; ++i) t[i] = f * pv[i];
+      }
+      const double ptk = (tau + alpha_t * dtau) * (kappa + alpha_t * dkappa);
+      const double ttk = std::max(std::clamp(ptk, lo, hi) - ptk, -hi);
+      JordanDivide(lambda, cw3, cw2);  // xi_c
+      ApplyW(cw2, cw1, false);
+      rhs_z = -cw1;
+      SolveKkt(zero_n, zero_p, rhs_z, cx_, cy_, cz_, false);
+      const double dtau_c = (ttk / tau + cs.dot(cx_) + bs.dot(cy_) + hs.dot(cz_)) / denom;
+      cx_ += dtau_c * x1;
+      cy_ += dtau_c * y1;
+      cz_ += dtau_c * z1;
+      ApplyW(cz_, cw1, false);
+      cw3 = cw2 - cw1;
+      ApplyW(cw3, cs_, false);
+      const double dkappa_c = (ttk - kappa * dtau_c) / tau;
+      // Trial combined + corrector.
+      cx_ += dx; cy_ += dy; cz_ += dz; cs_ += ds;
+      const double ntau = dtau + dtau_c, nkap = dkappa + dkappa_c;
+      double a2 = std::min(MaxStep(s, cs_), MaxStep(z, cz_));
+      if (ntau < 0.0) a2 = std::min(a2, -tau / ntau);
+      if (nkap < 0.0) a2 = std::min(a2, -kappa / nkap);
+      if (verbose) std::fprintf(stderr, "    corrector: step %.3e -> %.3e\n", alpha, a2);
+      if (a2 >= kCorrectorGain * alpha) {
+        dx.swap(cx_); dy.swap(cy_); dz.swap(cz_); ds.swap(cs_);
+        dtau = ntau;
+        dkappa = nkap;
+        alpha = a2;
+      }
+    }
     alpha = std::min(1.0, (sigma < kTerminalSigma ? kTerminalStepFraction : kStepFraction) * alpha);
     if (verbose) std::fprintf(stderr, "    step %.3e sigma %.3e\n", alpha, sigma);
     if (!std::isfinite(alpha) || !(dtau == dtau)) { outcome = Outcome::kNumerical; break; }
