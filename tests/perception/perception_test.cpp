@@ -7,6 +7,8 @@
 #include <random>
 #include <set>
 
+#include <Eigen/Geometry>
+
 #include "graspeval/perception/perception.hpp"
 #include "perception/grid.hpp"
 #include "perception/shapes.hpp"
@@ -144,6 +146,136 @@ TEST(Normals, OrganizedMatchesAnalyticAndKeepsLayout) {
   o.method = NormalMethod::kKnn;
   const NormalResult k = EstimateNormals(c, o);
   EXPECT_LT(Median(AngleErrorsDeg(k.normals, truth, false, valid)), 2.0);
+}
+
+// Exact k = 30 neighbours on a surface whose density changes 100-fold (a dense
+// patch inside a sparse sheet, plus a few isolated points): the radius guess,
+// the heap fallback and the ring search all run. Same sets for 1 and 2 threads.
+TEST(PointGrid, Knn30OnVaryingDensitySurfaceMatchesBruteForce) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Eigen::Vector3d> p;
+  for (int i = 0; i < 60; ++i)
+    for (int j = 0; j < 60; ++j) p.emplace_back(0.1 + 0.001 * i, 0.1 + 0.001 * j, 0.5 + 0.0002 * u(rng));
+  for (int i = 0; i < 30; ++i)
+    for (int j = 0; j < 30; ++j) {
+      const Eigen::Vector3d q(0.01 * i, 0.01 * j, 0.5 + 0.002 * u(rng));
+      if (q.x() < 0.1 || q.x() > 0.16 || q.y() < 0.1 || q.y() > 0.16) p.push_back(q);
+    }
+  for (int i = 0; i < 5; ++i) p.emplace_back(1.0 + i, -0.5, 0.5 * i);
+  Eigen::Matrix3Xd pts(3, Eigen::Index(p.size()));
+  for (std::size_t i = 0; i < p.size(); ++i) pts.col(Eigen::Index(i)) = p[i];
+  const int n = int(pts.cols());
+  const internal::PointGrid grid(pts, internal::PointGrid::SuggestKnnCell(pts, 30));
+  std::vector<std::vector<int>> sets[2];
+  for (int t = 0; t < 2; ++t) {
+    sets[t].assign(std::size_t(n), {});
+    grid.ForEachKnn(30, t + 1, [&](Eigen::Index q, const int* ids, const float*, int count, int) {
+      sets[t][std::size_t(q)].assign(ids, ids + count);
+      std::sort(sets[t][std::size_t(q)].begin(), sets[t][std::size_t(q)].end());
+    });
+  }
+  int checked = 0;
+  for (int q = 0; q < n; ++q) {
+    ASSERT_EQ(sets[0][std::size_t(q)].size(), 30u) << q;
+    EXPECT_EQ(sets[0][std::size_t(q)], sets[1][std::size_t(q)]) << q;
+    if (q % 5 != 0 && q < n - 5) continue;
+    std::vector<std::pair<double, int>> all;
+    for (int j = 0; j < n; ++j) all.push_back({(pts.col(j) - pts.col(q)).squaredNorm(), j});
+    std::nth_element(all.begin(), all.begin() + 29, all.end());
+    const double kth = all[29].first;
+    // Every returned point is within the true k-th distance (float rounding aside).
+    for (int j : sets[0][std::size_t(q)])
+      EXPECT_LE((pts.col(j) - pts.col(q)).squaredNorm(), kth * (1 + 1e-4) + 1e-12) << q << " " << j;
+    ++checked;
+  }
+  EXPECT_GT(checked, 800);
+}
+
+// The organized kernel against a direct evaluation of its definition (window
+// sums by explicit loops), with holes and depth edges, on several row bands.
+TEST(Normals, OrganizedEqualsDirectWindowSums) {
+  Eigen::Matrix3Xd truth;
+  Cloud c = RenderScene(160, 120, &truth);
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<int> pick(0, int(c.size()) - 1);
+  for (int i = 0; i < 400; ++i) c.points.col(pick(rng)).setConstant(std::nan(""));
+  NormalOptions o;
+  o.method = NormalMethod::kOrganized;
+  o.num_threads = 3;  // several bands
+  const NormalResult r = EstimateNormals(c, o);
+  const int w = c.width, h = c.height, rad = o.organized_window_px;
+  const int min_side = std::max(1, rad * (2 * rad + 1) / 4);
+  auto box = [&](int u0, int v0, int u1, int v1, double* s) {  // count, x, y, z and second moments
+    for (int k = 0; k < 10; ++k) s[k] = 0;
+    for (int v = std::max(0, v0); v <= std::min(h - 1, v1); ++v)
+      for (int u = std::max(0, u0); u <= std::min(w - 1, u1); ++u) {
+        const Eigen::Vector3d p = c.points.col(Eigen::Index(v) * w + u);
+        if (!p.allFinite()) continue;
+        s[0] += 1; s[1] += p.x(); s[2] += p.y(); s[3] += p.z();
+        s[4] += p.x() * p.x(); s[5] += p.x() * p.y(); s[6] += p.x() * p.z();
+        s[7] += p.y() * p.y(); s[8] += p.y() * p.z(); s[9] += p.z() * p.z();
+      }
+  };
+  int compared = 0;
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const Eigen::Index i = Eigen::Index(v) * w + u;
+      const Eigen::Vector3d p = c.points.col(i);
+      bool want = p.allFinite();
+      Eigen::Vector3d n = Eigen::Vector3d::Constant(std::nan(""));
+      double curvature = std::nan("");
+      if (want) {
+        double s[4][10];
+        box(u + 1, v - rad, u + rad, v + rad, s[0]);
+        box(u - rad, v - rad, u - 1, v + rad, s[1]);
+        box(u - rad, v + 1, u + rad, v + rad, s[2]);
+        box(u - rad, v - rad, u + rad, v - 1, s[3]);
+        Eigen::Vector3d mean[4];
+        bool ok[4];
+        for (int b = 0; b < 4; ++b) {
+          ok[b] = s[b][0] >= min_side;
+          if (ok[b]) mean[b] = Eigen::Vector3d(s[b][1], s[b][2], s[b][3]) / s[b][0];
+          ok[b] = ok[b] && std::abs(mean[b].z() - p.z()) <= o.max_depth_change_ratio * std::abs(p.z());
+        }
+        Eigen::Vector3d tu, tv;
+        if (ok[0] && ok[1]) tu = mean[0] - mean[1];
+        else if (ok[0]) tu = mean[0] - p;
+        else if (ok[1]) tu = p - mean[1];
+        else want = false;
+        if (ok[2] && ok[3]) tv = mean[2] - mean[3];
+        else if (ok[2]) tv = mean[2] - p;
+        else if (ok[3]) tv = p - mean[3];
+        else want = false;
+        if (want) {
+          n = tu.cross(tv).normalized();
+          if (n.dot(-p) < 0) n = -n;
+          double all[10];
+          box(u - rad, v - rad, u + rad, v + rad, all);
+          const Eigen::Vector3d m = Eigen::Vector3d(all[1], all[2], all[3]) / all[0];
+          Eigen::Matrix3d cov;
+          cov << all[4], all[5], all[6], all[5], all[7], all[8], all[6], all[8], all[9];
+          cov = cov / all[0] - m * m.transpose();
+          curvature = std::clamp(n.dot(cov * n) / cov.trace(), 0.0, 1.0 / 3.0);
+        }
+      }
+      ASSERT_EQ(r.normals.col(i).allFinite(), want) << u << "," << v;
+      if (!want) continue;
+      EXPECT_LT((r.normals.col(i) - n).norm(), 1e-7) << u << "," << v;
+      EXPECT_NEAR(r.curvature[i], curvature, 1e-4) << u << "," << v;
+      ++compared;
+    }
+  EXPECT_GT(compared, int(0.8 * c.size()));
+  EXPECT_EQ(r.num_valid, compared);
+  // One band and many bands agree.
+  o.num_threads = 1;
+  const NormalResult one = EstimateNormals(c, o);
+  EXPECT_EQ(one.num_valid, r.num_valid);
+  for (Eigen::Index i = 0; i < c.size(); ++i) {
+    if (one.normals.col(i).allFinite()) {
+      ASSERT_LT((one.normals.col(i) - r.normals.col(i)).norm(), 1e-9) << i;
+    }
+  }
 }
 
 TEST(Normals, RejectsBadOptions) {
