@@ -114,13 +114,17 @@ TEST(Sampling, BoxPairsCloseAcrossTheNarrowSideAndNeverOnTheTable) {
 // The line search stops early on a single view (every normal faces the
 // sensor): the pairs must be those of a search that cannot stop early, here the
 // same points seen from a viewpoint inside the object, from where some normals
-// face away. One approach per pair and no table test, so the viewpoint changes
+// face away. One approach per pair and none dropped, so the viewpoint changes
 // nothing else. Every pair also passes the documented antipodal test.
 TEST(Sampling, EarlyExitOnASingleViewFindsTheSamePairs) {
   const GeneratedScene s = MakeCylinderOnTable();
   SamplingOptions o;
   o.num_samples = 60;
   o.num_approach_angles = 1;
+  o.up_B = s.table_normal_B;   // table points excluded; no approach dropped
+  o.plane_offset_m = s.table_offset_m;
+  o.exclude_below_m = 0.005;
+  o.max_approach_up_dot = 1.0;
   SamplingOptions inside = o;
   inside.viewpoint_B = s.object_center_B;
   const AntipodalSampler sampler(s.cloud.points, s.cloud.normals, o);
@@ -128,7 +132,7 @@ TEST(Sampling, EarlyExitOnASingleViewFindsTheSamePairs) {
   const auto b = sampler.Sample(inside, 5);
   // Built for the inside viewpoint: no early exit there either.
   const auto c = AntipodalSampler(s.cloud.points, s.cloud.normals, inside).Sample(inside, 5);
-  ASSERT_GE(a.size(), 40u);
+  ASSERT_EQ(a.size(), 60u);
   ASSERT_EQ(a.size(), b.size());
   ASSERT_EQ(a.size(), c.size());
   const double cos_cone = std::cos(std::atan(o.friction_coefficient));
