@@ -33,15 +33,12 @@ extern "C" void* malloc(size_t size) {
 namespace graspeval::socp {
 namespace {
 
-TEST(Solve, AllocatesOnlyTheResult) {
-#if !GRASPEVAL_COUNT_MALLOC
-  GTEST_SKIP() << "allocation counting is disabled under AddressSanitizer";
-#else
-  auto k = test::MakeKnownProblem(30, 6, Cones{10, {3, 4, 5, 40}}, 9);
-  Settings settings;
-  settings.dense_cone_max_size = 8;  // the 40-cone takes the sparse expansion
+#if GRASPEVAL_COUNT_MALLOC
+// Solves `problem` at the default and at a loose tolerance (fewer iterations)
+// and checks that both solves allocate the same few blocks.
+void ExpectAllocationsIndependentOfIterations(const Problem& problem, const Settings& settings) {
   Solver solver(settings);
-  solver.Setup(k.problem);
+  solver.Setup(problem);
   long counts[2];
   int iterations[2];
   for (int run = 0; run < 2; ++run) {
@@ -50,7 +47,7 @@ TEST(Solve, AllocatesOnlyTheResult) {
       Settings loose = settings;
       loose.tol_feas = loose.tol_gap_abs = loose.tol_gap_rel = 1e-3;
       solver = Solver(loose);
-      solver.Setup(k.problem);
+      solver.Setup(problem);
     }
     const long before = g_mallocs.load();
     const Result r = solver.Solve();
@@ -62,6 +59,28 @@ TEST(Solve, AllocatesOnlyTheResult) {
   EXPECT_EQ(counts[0], counts[1]) << "allocations depend on the iteration count";
   EXPECT_GE(counts[0], 1);  // the Result vectors: shows the counter is live
   EXPECT_LE(counts[0], 4);  // x, y, z, s of the Result
+}
+#endif
+
+TEST(Solve, AllocatesOnlyTheResult) {
+#if !GRASPEVAL_COUNT_MALLOC
+  GTEST_SKIP() << "allocation counting is disabled under AddressSanitizer";
+#else
+  auto k = test::MakeKnownProblem(30, 6, Cones{10, {3, 4, 5, 40}}, 9);
+  Settings settings;
+  settings.dense_cone_max_size = 8;  // the 40-cone takes the sparse expansion
+  ExpectAllocationsIndependentOfIterations(k.problem, settings);
+#endif
+}
+
+// Small cones only: a short step there takes the centrality corrector (this
+// seed does), which must not allocate either.
+TEST(Solve, CentralityCorrectorAllocatesNothing) {
+#if !GRASPEVAL_COUNT_MALLOC
+  GTEST_SKIP() << "allocation counting is disabled under AddressSanitizer";
+#else
+  auto k = test::MakeKnownProblem(30, 6, Cones{10, {3, 4, 5, 3, 3}}, 5);
+  ExpectAllocationsIndependentOfIterations(k.problem, Settings{});
 #endif
 }
 
