@@ -4,6 +4,8 @@ graspeval_bench with GRASPEVAL_BENCH_CBF_DIR set, and the DIMACS instances),
 for comparison with graspeval's SOCP solver on identical data.
 
 Usage: bench_socp_cvxopt.py FILE.cbf [FILE.cbf ...] [--repeat N]
+(run it with an interpreter that has cvxopt, e.g. Debian's /usr/bin/python3
+with python3-cvxopt).
 Prints one line per file: name, status, objective, iterations, median seconds.
 Supports the CBF subset used there: VAR cones F, L+, L-, Q; CON cones L=, L+, L-, Q.
 """

@@ -1,5 +1,7 @@
 // Primal-dual interior-point method on the homogeneous self-dual embedding,
-// with Nesterov-Todd scaling and Mehrotra's predictor-corrector.
+// with Nesterov-Todd scaling and Mehrotra's predictor-corrector, plus one
+// centrality corrector when the combined step is short. Iterative refinement
+// runs only once a step has missed its predicted residual reduction.
 //
 // Scaled problem (after Ruiz equilibration, x = Dc xs, y = Ea ys, z = Eg zs,
 // s = Eg^{-1} ss): the iterates (x, y, z, s, tau, kappa) satisfy at the solution
