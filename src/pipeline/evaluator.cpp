@@ -196,12 +196,13 @@ Eigen::Vector3d Evaluator::ObjectCenter(const Eigen::Vector3d& p_B) const {
 GraspResult Evaluator::EvaluateOne(const Eigen::Matrix4d& X_BG, int candidate_index,
                                    collision::GeometryWorkspace& geometry_ws,
                                    mechanics::MetricsWorkspace& metrics_ws) const {
-  return EvaluateCandidate(X_BG, candidate_index, geometry_ws, metrics_ws, nullptr);
+  return EvaluateCandidate(X_BG, candidate_index, geometry_ws, metrics_ws, /*explain_rejected=*/true, nullptr);
 }
 
 GraspResult Evaluator::EvaluateCandidate(const Eigen::Matrix4d& X_BG, int candidate_index,
                                          collision::GeometryWorkspace& geometry_ws,
-                                         mechanics::MetricsWorkspace& metrics_ws, double* geometry_s) const {
+                                         mechanics::MetricsWorkspace& metrics_ws, bool explain_rejected,
+                                         double* geometry_s) const {
   GraspResult r;
   r.candidate_index = candidate_index;
   r.X_BG = X_BG;
@@ -236,25 +237,32 @@ GraspResult Evaluator::EvaluateCandidate(const Eigen::Matrix4d& X_BG, int candid
     r.status = GraspStatus::kDegenerateNormals;
     return r;
   }
+  // Force closure is evaluated for grasps that hold, and for cannot_hold ones
+  // only when they are reported (on single views most scored candidates cannot
+  // hold, and for the ranking their second SOCP would decide nothing).
+  const auto force_closure = [&]() -> bool {
+    if (!options_.compute_force_closure) return true;
+    try {
+      r.metrics.force_closure = mechanics::EvaluateForceClosure(input, &metrics_ws);
+      return true;
+    } catch (const std::invalid_argument&) {
+      return false;
+    }
+  };
   const mechanics::RequiredForceResult& rf = r.metrics.required_force.front();
   switch (rf.status) {
     case mechanics::RequiredForceStatus::kSolverFailed: r.status = GraspStatus::kSolverFailed; return r;
-    case mechanics::RequiredForceStatus::kInfeasible: r.status = GraspStatus::kCannotHold; return r;
+    case mechanics::RequiredForceStatus::kInfeasible: break;
     case mechanics::RequiredForceStatus::kSolved: break;
   }
-  if (!(rf.max_normal_force_n <= max_grip_force_n_)) {
+  if (rf.status == mechanics::RequiredForceStatus::kInfeasible || !(rf.max_normal_force_n <= max_grip_force_n_)) {
     r.status = GraspStatus::kCannotHold;
+    if (explain_rejected) force_closure();
     return r;
   }
-  // The margin only describes grasps that hold (on single views most scored
-  // candidates cannot hold, and their second SOCP would decide nothing).
-  if (options_.compute_force_closure) {
-    try {
-      r.metrics.force_closure = mechanics::EvaluateForceClosure(input, &metrics_ws);
-    } catch (const std::invalid_argument&) {
-      r.status = GraspStatus::kDegenerateNormals;
-      return r;
-    }
+  if (!force_closure()) {
+    r.status = GraspStatus::kDegenerateNormals;
+    return r;
   }
   std::vector<double> angles;
   if (r.metrics.antipodal) angles.assign(r.metrics.antipodal->angles_rad.begin(), r.metrics.antipodal->angles_rad.end());
@@ -292,7 +300,7 @@ RankResult Evaluator::Run(const std::vector<Eigen::Matrix4d>& poses, int top_k, 
           const auto a = Clock::now();
           double geometry_s = 0.0;
           results[static_cast<size_t>(i)] =
-              EvaluateCandidate(poses[static_cast<size_t>(i)], i, geometry_ws, metrics_ws, &geometry_s);
+              EvaluateCandidate(poses[static_cast<size_t>(i)], i, geometry_ws, metrics_ws, keep_rejected, &geometry_s);
           const double total = Seconds(a, Clock::now());
           collision_s[static_cast<size_t>(tid)] += std::min(total, geometry_s);
           solve_s[static_cast<size_t>(tid)] += std::max(0.0, total - geometry_s);

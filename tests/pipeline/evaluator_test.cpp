@@ -190,6 +190,12 @@ TEST(Evaluator, GivenPosesGetTheirStatus) {
   const RankResult t = Evaluator(SceneOf(g), collision::GripperPreset("franka_panda"), g.cloud.points, g.cloud.normals, heavy)
                            .Evaluate({good});
   EXPECT_EQ(t.grasps[0].status, GraspStatus::kCannotHold);
+  // A reported cannot_hold grasp says whether it fails by force closure or by
+  // force: this one is in force closure and only needs too much squeeze.
+  ASSERT_TRUE(t.grasps[0].metrics.force_closure.has_value());
+  EXPECT_TRUE(t.grasps[0].metrics.force_closure->value);
+  ASSERT_TRUE(r.grasps[0].metrics.force_closure.has_value());
+  EXPECT_TRUE(r.grasps[0].metrics.force_closure->value);
 }
 
 TEST(Evaluator, SummaryCountsEvaluatedMechanicsAsScored) {

@@ -86,8 +86,11 @@ struct EvaluatorOptions {
   /// more is cannot_hold. Default: DefaultMaxGripForce(gripper.name).
   std::optional<double> max_grip_force_n;
   /// Compute the force-closure margin (one SOCP) for the grasps that hold
-  /// (status ok); rejected grasps carry no force-closure metric. The required
-  /// force is always computed: it decides the status and the score.
+  /// (status ok) and, when rejected candidates are returned (keep_rejected,
+  /// EvaluateOne), for cannot_hold ones, to say whether the grasp fails by
+  /// force closure or by force; other rejected grasps carry no force-closure
+  /// metric. The required force is always computed: it decides the status and
+  /// the score.
   bool compute_force_closure = true;
   /// Collision and contact search settings. Default: the collision stage's,
   /// with contact_band_m = 0.001 (DefaultGeometryOptions()).
@@ -172,7 +175,8 @@ class Evaluator {
   RankResult Evaluate(const std::vector<Eigen::Matrix4d>& poses, int top_k = 0, bool keep_rejected = true,
                       const ProgressCallback& progress = {}) const;
 
-  /// One candidate, with caller-owned workspaces (for custom loops).
+  /// One candidate, with caller-owned workspaces (for custom loops); a
+  /// cannot_hold result carries its force-closure metric.
   GraspResult EvaluateOne(const Eigen::Matrix4d& X_BG, int candidate_index, collision::GeometryWorkspace& geometry,
                           mechanics::MetricsWorkspace& metrics) const;
 
@@ -194,7 +198,7 @@ class Evaluator {
                  const ProgressCallback& progress) const;
   GraspResult EvaluateCandidate(const Eigen::Matrix4d& X_BG, int candidate_index,
                                 collision::GeometryWorkspace& geometry, mechanics::MetricsWorkspace& metrics,
-                                double* geometry_s) const;
+                                bool explain_rejected, double* geometry_s) const;
 
   collision::Scene scene_;
   collision::ParallelJawGripper gripper_;
