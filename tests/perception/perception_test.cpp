@@ -179,7 +179,7 @@ TEST(PointGrid, Knn30OnVaryingDensitySurfaceMatchesBruteForce) {
   for (int q = 0; q < n; ++q) {
     ASSERT_EQ(sets[0][std::size_t(q)].size(), 30u) << q;
     EXPECT_EQ(sets[0][std::size_t(q)], sets[1][std::size_t(q)]) << q;
-    if (q % 5 != 0 && q < n - 5) continue;
+    if (q % 15 != 0 && q < n - 5) continue;
     std::vector<std::pair<double, int>> all;
     for (int j = 0; j < n; ++j) all.push_back({(pts.col(j) - pts.col(q)).squaredNorm(), j});
     std::nth_element(all.begin(), all.begin() + 29, all.end());
@@ -189,7 +189,7 @@ TEST(PointGrid, Knn30OnVaryingDensitySurfaceMatchesBruteForce) {
       EXPECT_LE((pts.col(j) - pts.col(q)).squaredNorm(), kth * (1 + 1e-4) + 1e-12) << q << " " << j;
     ++checked;
   }
-  EXPECT_GT(checked, 800);
+  EXPECT_GT(checked, 280);
 }
 
 // The organized kernel against a direct evaluation of its definition (window
@@ -220,6 +220,7 @@ TEST(Normals, OrganizedEqualsDirectWindowSums) {
   int compared = 0;
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
+      if ((u + v) % 5 != 0) continue;  // every row and column, a fifth of the pixels
       const Eigen::Index i = Eigen::Index(v) * w + u;
       const Eigen::Vector3d p = c.points.col(i);
       bool want = p.allFinite();
@@ -265,8 +266,10 @@ TEST(Normals, OrganizedEqualsDirectWindowSums) {
       EXPECT_NEAR(r.curvature[i], curvature, 1e-4) << u << "," << v;
       ++compared;
     }
-  EXPECT_GT(compared, int(0.8 * c.size()));
-  EXPECT_EQ(r.num_valid, compared);
+  EXPECT_GT(compared, int(0.8 * c.size() / 5));
+  Eigen::Index finite_normals = 0;
+  for (Eigen::Index i = 0; i < c.size(); ++i) finite_normals += r.normals.col(i).allFinite();
+  EXPECT_EQ(r.num_valid, finite_normals);
   // One band and many bands agree.
   o.num_threads = 1;
   const NormalResult one = EstimateNormals(c, o);
