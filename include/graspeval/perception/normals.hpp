@@ -19,7 +19,8 @@ enum class NormalMethod {
   kAuto,       ///< kOrganized for organized clouds, else kKnn
   kKnn,        ///< PCA of the k nearest neighbours (the point itself included)
   kRadius,     ///< PCA of the neighbours within radius_m (at least 3 needed)
-  kOrganized,  ///< image-space smoothed gradients (integral images); organized clouds only
+  kOrganized,  ///< image-space smoothed gradients (box means right/left and below/above each
+               ///< pixel, from sliding window sums); organized clouds only
 };
 
 enum class NormalOrientation {
@@ -69,7 +70,10 @@ struct NormalResult {
 /// Estimates normals and curvature for every point, in input order (NaN points
 /// get NaN normals). Throws std::invalid_argument on bad options (e.g.
 /// kOrganized on an unorganized cloud). Complexity: O(N k) expected for kKnn
-/// on surface-like data (grid search), O(N) for kOrganized.
+/// on surface-like data (exact neighbours from a hashed grid), O(N) for
+/// kOrganized with O(width) working memory per thread besides the result.
+/// The result does not depend on num_threads (up to floating-point rounding
+/// of the organized window sums, about 1e-12).
 NormalResult EstimateNormals(const Cloud& cloud, const NormalOptions& options = {});
 
 /// Returns a copy of `cloud` with normals and curvature filled in.
