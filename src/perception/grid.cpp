@@ -286,7 +286,7 @@ void PointGrid::ForEachKnn(int k, int num_threads, const Visitor& visit) const {
     std::vector<int> within_j;
     std::vector<float> cell_d2;
     std::vector<std::pair<float, int>> sel;
-    float guess_d2 = 0.64f * h * h;  // squared k-th distance expected for the next query
+    float guess_d2 = 0;  // squared k-th distance expected for the next query
 #pragma omp for schedule(dynamic, 32)
     for (std::int64_t c = 0; c < num_cells; ++c) {
       const std::int64_t key = std::int64_t(cell_keys_[std::size_t(c)]);
@@ -300,6 +300,10 @@ void PointGrid::ForEachKnn(int k, int num_threads, const Visitor& visit) const {
             if (nc >= 0) block.push_back({cell_start_[std::size_t(nc)], cell_start_[std::size_t(nc) + 1], {dx, dy, dz}});
           }
       const int nb = int(block.size());
+      // Reset per cell: a cell's neighbour lists (and their order) then do not
+      // depend on which thread ran which cells before, so results are the same
+      // for any thread count. About 2k points a cell put the k-th neighbour near 0.4 h.
+      guess_d2 = 0.2f * h * h;
       std::size_t block_points = 0;
       for (const Block& bl : block) block_points += std::size_t(bl.end - bl.begin);
       if (within_d2.size() < block_points) { within_d2.resize(block_points); within_j.resize(block_points); }

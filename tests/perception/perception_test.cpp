@@ -281,6 +281,22 @@ TEST(Normals, OrganizedEqualsDirectWindowSums) {
   }
 }
 
+TEST(Normals, KnnIdenticalForAnyThreadCount) {
+  const auto s = test::Sphere(6000, 0.05, Eigen::Vector3d(0, 0, 0.6), 0.001);
+  NormalOptions o;
+  o.method = NormalMethod::kKnn;
+  o.orientation = NormalOrientation::kViewpoint;
+  o.num_threads = 1;
+  const NormalResult one = EstimateNormals(s.cloud, o);
+  for (int t : {2, 3}) {
+    o.num_threads = t;
+    const NormalResult r = EstimateNormals(s.cloud, o);
+    EXPECT_EQ(r.num_valid, one.num_valid);
+    EXPECT_TRUE(r.normals.cwiseEqual(one.normals).all()) << t << " threads";
+    EXPECT_TRUE(r.curvature.cwiseEqual(one.curvature).all()) << t << " threads";
+  }
+}
+
 TEST(Normals, RejectsBadOptions) {
   Cloud c = test::Sphere(100, 0.05, Eigen::Vector3d::Zero(), 0).cloud;
   NormalOptions o;
