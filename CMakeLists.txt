@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.16)
 # C is enabled because PCL's config pulls in VTK, which needs MPI (C) found first.
-project(graspeval VERSION 0.1.0 LANGUAGES C CXX
+project(graspeval VERSION 0.2.0 LANGUAGES C CXX
         DESCRIPTION "Grasp evaluation: normals, contacts, grasp matrices and SOCP scores")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
