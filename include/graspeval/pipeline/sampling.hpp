@@ -52,7 +52,7 @@ struct SamplingOptions {
   /// stage decides with the real mu. Not much wider: the finger contacts
   /// (first touch of each pad) lean further than the sampled pair, so pairs
   /// near a 45 degree cone rarely hold (with 1.0 instead of 0.7 the share of
-  /// holding candidates falls from 3.5% to 0.9% on the Kinect floor scene and
+  /// holding candidates falls from 3.2% to 0.9% on the Kinect floor scene and
   /// from 21% to 8% on the generated cylinder), while a tighter cone needs many
   /// more draws per pair.
   double friction_coefficient = 0.7;
