@@ -6,6 +6,7 @@
 #include <string>
 #include <utility>
 
+#include <Eigen/Cholesky>
 #include <Eigen/SVD>
 
 #include "graspeval/mechanics/grasp_matrix.hpp"
@@ -138,7 +139,144 @@ socp::Result SolveWith(MetricsWorkspace* ws, int key, const GraspInput& grasp,
   return socp::Solve(problem);
 }
 
+// sigma_min^2 / sigma_max^2 above which CertainlyFullRowRank answers true: a
+// ratio of 1e-6 in singular values, a thousand times kRankRelativeTolerance.
+constexpr double kCertainRankSquaredRatio = 1e-12;
+
+// Full row rank of the first R rows of `a`, decided without an SVD when it is
+// clear. With M = A A' = L L' (R x R): lambda_min(M) >= 1 / trace(M^-1) =
+// 1 / ||L^-1||_F^2 and lambda_max(M) <= trace(M). When these bounds put
+// sigma_min / sigma_max above 1e-6 (the rounding of forming M is about 1e-15
+// of lambda_max, far below), the SVD would count R singular values above
+// kRankRelativeTolerance and every right-hand side is in the range. false
+// means "not certain": the caller runs the SVD.
+template <int R>
+bool CertainlyFullRowRank(const SparseMatrix& a) {
+  using Matrix = Eigen::Matrix<double, R, R>;
+  Matrix m = Matrix::Zero();
+  Eigen::Matrix<double, R, 1> col;
+  for (int j = 0; j < a.outerSize(); ++j) {
+    col.setZero();
+    for (SparseMatrix::InnerIterator it(a, j); it; ++it) {
+      if (it.row() < R) col[it.row()] = it.value();
+    }
+    m.noalias() += col * col.transpose();
+  }
+  const double trace = m.trace();
+  if (!(trace > 0.0) || !std::isfinite(trace)) return false;
+  const Eigen::LLT<Matrix> llt(m);
+  if (llt.info() != Eigen::Success) return false;
+  Matrix l_inv = Matrix::Identity();
+  llt.matrixL().solveInPlace(l_inv);
+  const double inverse_trace = l_inv.squaredNorm();
+  return std::isfinite(inverse_trace) && 1.0 / inverse_trace >= kCertainRankSquaredRatio * trace;
+}
+
+// Overwrites the grasp-matrix columns (the first k nc columns, rows 0..5) of
+// `a`, whose pattern stores every entry of each 6 x k block first in its
+// column, with the numbers GraspMatrix would store; torque rows times
+// `torque_scale`. Fixed-size arithmetic, no allocation.
+void FillGraspColumns(const GraspInput& grasp, double torque_scale, SparseMatrix* a) {
+  const ContactModelType type = grasp.model.type;
+  const int k = NumWrenchCoordinates(type);
+  const int* outer = a->outerIndexPtr();
+  double* values = a->valuePtr();
+  auto put = [&](int col, const Eigen::Vector3d& f, const Eigen::Vector3d& tau) {
+    double* v = values + outer[col];
+    for (int r = 0; r < 3; ++r) v[r] = f[r];
+    for (int r = 0; r < 3; ++r) v[3 + r] = tau[r] * torque_scale;
+  };
+  for (size_t i = 0; i < grasp.contacts.size(); ++i) {
+    const Contact& contact = grasp.contacts[i];
+    const Eigen::Matrix3d r = ContactFrame(contact.inward_normal);
+    const Eigen::Matrix3d hat_r = Hat(contact.position - grasp.center) * r;
+    const int base = static_cast<int>(i) * k;
+    if (type == ContactModelType::kFrictionless) {
+      put(base, r.col(2), hat_r.col(2));
+      continue;
+    }
+    for (int j = 0; j < 3; ++j) put(base + j, r.col(j), hat_r.col(j));
+    if (k == 4) put(base + 3, Eigen::Vector3d::Zero(), r.col(2));
+  }
+}
+
+bool SameCoefficients(const ContactModel& a, const ContactModel& b) {
+  return a.type == b.type && a.friction_coefficient == b.friction_coefficient &&
+         a.torsional_friction_coefficient_m == b.torsional_friction_coefficient_m &&
+         a.ellipse_e_t == b.ellipse_e_t && a.ellipse_e_o == b.ellipse_e_o &&
+         a.ellipse_e_n_m == b.ellipse_e_n_m;
+}
+
+void CheckWrench(const ExternalWrench& wrench) {
+  if (!wrench.force_n.allFinite() || !wrench.torque_nm.allFinite()) {
+    throw std::invalid_argument("RequiredForceProblem: wrench '" + wrench.name + "' is not finite");
+  }
+}
+
+// The SOCPs on validated input.
+socp::Problem BuildRequiredForceProblem(const GraspInput& grasp, const ExternalWrench& wrench);
+socp::Problem BuildForceClosureProblem(const GraspInput& grasp);
+
 }  // namespace
+
+// The kept-problem path of MetricsWorkspace: a later grasp of the same shape
+// overwrites numbers in the kept problem's fixed pattern.
+struct WorkspaceAccess {
+  using Kept = MetricsWorkspace::KeptProblem;
+
+  static Kept& Find(MetricsWorkspace& ws, int metric, const GraspInput& grasp, bool bounded) {
+    const auto key = std::make_tuple(metric, static_cast<int>(grasp.model.type),
+                                     static_cast<int>(grasp.contacts.size()), bounded);
+    return ws.kept_.try_emplace(key, ws.options_.solver_settings).first->second;
+  }
+
+  // Brings kept.problem to the numbers of (grasp, wrench).
+  static void PrepareRequiredForce(const GraspInput& grasp, const ExternalWrench& wrench,
+                                   Kept* kept) {
+    if (!kept->built) {
+      kept->problem = BuildRequiredForceProblem(grasp, wrench);
+    } else {
+      FillGraspColumns(grasp, 1.0, &kept->problem.A);
+      kept->problem.b << -wrench.force_n, -wrench.torque_nm;
+      if (SameCoefficients(kept->cone_model, grasp.model) &&
+          kept->cone_max_normal_force_n == grasp.max_normal_force_n) {
+        return;
+      }
+      socp::Problem fresh = BuildRequiredForceProblem(grasp, wrench);
+      kept->problem.G = std::move(fresh.G);
+      kept->problem.h = std::move(fresh.h);
+    }
+    kept->built = true;
+    kept->cone_model = grasp.model;
+    kept->cone_max_normal_force_n = grasp.max_normal_force_n;
+  }
+
+  static void PrepareForceClosure(const GraspInput& grasp, Kept* kept) {
+    if (!kept->built) {
+      kept->problem = BuildForceClosureProblem(grasp);
+    } else {
+      FillGraspColumns(grasp, 1.0 / grasp.TorqueReferenceLength(), &kept->problem.A);
+      if (SameCoefficients(kept->cone_model, grasp.model)) return;
+      socp::Problem fresh = BuildForceClosureProblem(grasp);
+      kept->problem.G = std::move(fresh.G);
+      kept->problem.h = std::move(fresh.h);
+    }
+    kept->built = true;
+    kept->cone_model = grasp.model;
+  }
+
+  static socp::Result Solve(MetricsWorkspace& ws, Kept* kept) {
+    if (kept->solver_set_up) {
+      kept->solver.Update(kept->problem);
+      ++ws.updates_;
+    } else {
+      kept->solver.Setup(kept->problem);
+      kept->solver_set_up = true;
+      ++ws.setups_;
+    }
+    return kept->solver.Solve();
+  }
+};
 
 // ---------------------------------------------------------------------------
 // Inputs.
@@ -146,16 +284,17 @@ socp::Result SolveWith(MetricsWorkspace* ws, int key, const GraspInput& grasp,
 void GraspInput::Validate() const {
   if (contacts.empty()) throw std::invalid_argument("GraspInput: field 'contacts': empty");
   for (size_t i = 0; i < contacts.size(); ++i) {
-    const std::string field = "contacts[" + std::to_string(i) + "]";
+    // Built only on failure: Validate runs on every candidate of a batch.
+    const auto field = [i] { return "contacts[" + std::to_string(i) + "]"; };
     if (!contacts[i].position.allFinite()) {
-      throw std::invalid_argument("GraspInput: field '" + field + ".position': not finite");
+      throw std::invalid_argument("GraspInput: field '" + field() + ".position': not finite");
     }
     const double n = contacts[i].inward_normal.norm();
     if (!std::isfinite(n)) {
-      throw std::invalid_argument("GraspInput: field '" + field + ".inward_normal': not finite");
+      throw std::invalid_argument("GraspInput: field '" + field() + ".inward_normal': not finite");
     }
     if (n < 1e-12) {
-      throw std::invalid_argument("GraspInput: field '" + field + ".inward_normal': zero vector");
+      throw std::invalid_argument("GraspInput: field '" + field() + ".inward_normal': zero vector");
     }
   }
   if (!center.allFinite()) throw std::invalid_argument("GraspInput: field 'center': not finite");
@@ -232,11 +371,9 @@ socp::Result MetricsWorkspace::Solve(int key_metric, const ContactModel& model, 
 // ---------------------------------------------------------------------------
 // Required force.
 
-socp::Problem RequiredForceProblem(const GraspInput& grasp, const ExternalWrench& wrench) {
-  grasp.Validate();
-  if (!wrench.force_n.allFinite() || !wrench.torque_nm.allFinite()) {
-    throw std::invalid_argument("RequiredForceProblem: wrench '" + wrench.name + "' is not finite");
-  }
+namespace {
+
+socp::Problem BuildRequiredForceProblem(const GraspInput& grasp, const ExternalWrench& wrench) {
   const int k = grasp.model.NumWrenchCoordinates();
   const int nc = static_cast<int>(grasp.contacts.size());
   const int n = k * nc + 1;
@@ -265,13 +402,41 @@ socp::Problem RequiredForceProblem(const GraspInput& grasp, const ExternalWrench
   return p;
 }
 
+// Whether -w_e = problem.b is in the range of A; the SVD only when the rank is
+// not clearly full.
+bool RequiredForceInRange(const socp::Problem& problem, Eigen::VectorXd* orth) {
+  if (CertainlyFullRowRank<6>(problem.A)) return true;
+  return InRange(Eigen::MatrixXd(problem.A), problem.b, orth);
+}
+
+}  // namespace
+
+socp::Problem RequiredForceProblem(const GraspInput& grasp, const ExternalWrench& wrench) {
+  grasp.Validate();
+  CheckWrench(wrench);
+  return BuildRequiredForceProblem(grasp, wrench);
+}
+
 RequiredForceResult EvaluateRequiredForce(const GraspInput& grasp, const ExternalWrench& wrench,
                                           MetricsWorkspace* workspace) {
-  const socp::Problem problem = RequiredForceProblem(grasp, wrench);
+  grasp.Validate();
+  CheckWrench(wrench);
+  const bool keep = workspace != nullptr && workspace->options().reuse_solvers;
+  socp::Problem local;
+  WorkspaceAccess::Kept* kept = nullptr;
+  if (keep) {
+    kept = &WorkspaceAccess::Find(*workspace, kRequiredForceKey, grasp,
+                                  grasp.max_normal_force_n.has_value());
+    WorkspaceAccess::PrepareRequiredForce(grasp, wrench, kept);
+  } else {
+    local = BuildRequiredForceProblem(grasp, wrench);
+  }
+  const socp::Problem& problem = keep ? kept->problem : local;
+
   RequiredForceResult out;
   out.name = wrench.name;
   Eigen::VectorXd orth;
-  if (!InRange(Eigen::MatrixXd(problem.A), problem.b, &orth)) {
+  if (!RequiredForceInRange(problem, &orth)) {
     // No contact forces at all, inside the cones or not, give this wrench.
     out.status = RequiredForceStatus::kInfeasible;
     out.solver_status = socp::Status::kPrimalInfeasible;
@@ -279,7 +444,8 @@ RequiredForceResult EvaluateRequiredForce(const GraspInput& grasp, const Externa
     out.infeasibility_certificate = orth;
     return out;
   }
-  const socp::Result r = SolveWith(workspace, kRequiredForceKey, grasp, problem);
+  const socp::Result r = keep ? WorkspaceAccess::Solve(*workspace, kept)
+                              : SolveWith(workspace, kRequiredForceKey, grasp, problem);
   out.solver_status = r.status;
   if (PrimalInfeasible(r.status)) {
     out.status = RequiredForceStatus::kInfeasible;
@@ -294,10 +460,15 @@ RequiredForceResult EvaluateRequiredForce(const GraspInput& grasp, const Externa
   // Judge by the residual of the physical equilibrium, not the status alone.
   const int k = grasp.model.NumWrenchCoordinates();
   const int nc = static_cast<int>(grasp.contacts.size());
-  const Eigen::VectorXd beta = r.x.head(k * nc);
-  Eigen::VectorXd w(6);
+  Eigen::Matrix<double, 6, 1> w;
   w << wrench.force_n, wrench.torque_nm;
-  const Eigen::VectorXd residual = problem.A.leftCols(k * nc) * beta + w;
+  Eigen::Matrix<double, 6, 1> residual = Eigen::Matrix<double, 6, 1>::Zero();
+  for (int col = 0; col < k * nc; ++col) {
+    for (SparseMatrix::InnerIterator it(problem.A, col); it; ++it) {
+      residual[it.row()] += it.value() * r.x[col];
+    }
+  }
+  residual += w;
   out.wrench_residual = residual.lpNorm<Eigen::Infinity>() / (1.0 + w.lpNorm<Eigen::Infinity>());
   if (!(out.wrench_residual <= 1e-6)) {
     out.status = RequiredForceStatus::kSolverFailed;
@@ -308,9 +479,9 @@ RequiredForceResult EvaluateRequiredForce(const GraspInput& grasp, const Externa
   double max_fn = 0.0, total = 0.0;
   out.contact_forces.reserve(nc);
   for (int i = 0; i < nc; ++i) {
-    out.contact_forces.push_back(beta.segment(i * k, k));
-    max_fn = std::max(max_fn, beta[i * k + in]);
-    total += beta[i * k + in];
+    out.contact_forces.push_back(r.x.segment(i * k, k));
+    max_fn = std::max(max_fn, r.x[i * k + in]);
+    total += r.x[i * k + in];
   }
   out.max_normal_force_n = max_fn;
   out.total_normal_force_n = total;
@@ -320,8 +491,9 @@ RequiredForceResult EvaluateRequiredForce(const GraspInput& grasp, const Externa
 // ---------------------------------------------------------------------------
 // Force closure.
 
-socp::Problem ForceClosureProblem(const GraspInput& grasp) {
-  grasp.Validate();
+namespace {
+
+socp::Problem BuildForceClosureProblem(const GraspInput& grasp) {
   const int k = grasp.model.NumWrenchCoordinates();
   const int nc = static_cast<int>(grasp.contacts.size());
   const int n = k * nc + 1;
@@ -351,18 +523,46 @@ socp::Problem ForceClosureProblem(const GraspInput& grasp) {
   return p;
 }
 
+}  // namespace
+
+socp::Problem ForceClosureProblem(const GraspInput& grasp) {
+  grasp.Validate();
+  return BuildForceClosureProblem(grasp);
+}
+
 ForceClosureResult EvaluateForceClosure(const GraspInput& grasp, MetricsWorkspace* workspace) {
-  const socp::Problem problem = ForceClosureProblem(grasp);
-  ForceClosureResult out;
-  const Eigen::MatrixXd a(problem.A);
-  out.rank = NumericalRank(a.topRows(6), kRankRelativeTolerance);
-  Eigen::VectorXd orth;
-  if (!InRange(a, problem.b, &orth)) {
-    out.solver_status = socp::Status::kPrimalInfeasible;
-    out.margin = -std::numeric_limits<double>::infinity();
-    return out;
+  grasp.Validate();
+  const bool keep = workspace != nullptr && workspace->options().reuse_solvers;
+  socp::Problem local;
+  WorkspaceAccess::Kept* kept = nullptr;
+  if (keep) {
+    kept = &WorkspaceAccess::Find(*workspace, kForceClosureKey, grasp, false);
+    WorkspaceAccess::PrepareForceClosure(grasp, kept);
+  } else {
+    local = BuildForceClosureProblem(grasp);
   }
-  const socp::Result r = SolveWith(workspace, kForceClosureKey, grasp, problem);
+  const socp::Problem& problem = keep ? kept->problem : local;
+
+  ForceClosureResult out;
+  // The dense copy and the SVDs only when the rank is not clearly full.
+  std::optional<Eigen::MatrixXd> dense;
+  if (CertainlyFullRowRank<6>(problem.A)) {
+    out.rank = 6;
+  } else {
+    dense.emplace(problem.A);
+    out.rank = NumericalRank(dense->topRows(6), kRankRelativeTolerance);
+  }
+  Eigen::VectorXd orth;
+  if (!CertainlyFullRowRank<7>(problem.A)) {
+    if (!dense) dense.emplace(problem.A);
+    if (!InRange(*dense, problem.b, &orth)) {
+      out.solver_status = socp::Status::kPrimalInfeasible;
+      out.margin = -std::numeric_limits<double>::infinity();
+      return out;
+    }
+  }
+  const socp::Result r = keep ? WorkspaceAccess::Solve(*workspace, kept)
+                              : SolveWith(workspace, kForceClosureKey, grasp, problem);
   out.solver_status = r.status;
   if (PrimalInfeasible(r.status)) {
     out.margin = -std::numeric_limits<double>::infinity();

@@ -149,6 +149,14 @@ struct GraspScores {
 /// Keeps one socp::Solver per (contact model, contact count, metric) and, when
 /// the next problem has the same sparsity pattern, updates its numbers instead
 /// of a fresh symbolic setup. Not thread-safe: one per thread.
+///
+/// With reuse_solvers, EvaluateRequiredForce and EvaluateForceClosure also keep
+/// the SOCP itself per (metric, model type, contact count, bounded normal force)
+/// and, for a later grasp of that shape, overwrite only the numbers that change
+/// in the problem's fixed sparsity pattern: A from the contacts, b from the
+/// wrench, and G, h only when the model's coefficients (or max_normal_force)
+/// differ from the last grasp's. The answers are those of a fresh build. The
+/// kept problems are separate from the solvers used by Solve() below.
 class MetricsWorkspace {
  public:
   struct Options {
@@ -168,8 +176,24 @@ class MetricsWorkspace {
   const Options& options() const { return options_; }
 
  private:
+  friend struct WorkspaceAccess;  // the metrics' kept-problem path (metrics.cpp)
+
+  // One kept SOCP with its solver: the pattern is fixed once built, later
+  // grasps of the same shape overwrite numbers in place.
+  struct KeptProblem {
+    explicit KeptProblem(const socp::Settings& settings) : solver(settings) {}
+    socp::Problem problem;
+    socp::Solver solver;
+    bool built = false;           // problem holds a full build (pattern fixed)
+    bool solver_set_up = false;   // solver.Setup(problem) has run
+    ContactModel cone_model;      // the coefficients G and h were built from
+    std::optional<double> cone_max_normal_force_n;
+  };
+
   Options options_;
   std::map<std::tuple<int, int, int>, socp::Solver> solvers_;
+  // Key: (metric, model type, contact count, max_normal_force given).
+  std::map<std::tuple<int, int, int, bool>, KeptProblem> kept_;
   int setups_ = 0;
   int updates_ = 0;
 };
