@@ -72,11 +72,35 @@ void RunSocpOnly(benchmark::State& state, int fingers, ContactModelType type) {
   state.SetItemsProcessed(state.iterations());
 }
 
+// The peer of RunSocpOnly with reuse: the same 64 required-force SOCPs, built
+// once outside the loop, through one socp::Solver (Update + Solve). The
+// difference between the two is the mechanics layer's own cost per grasp.
+void RunRawUpdateSolve(benchmark::State& state, int fingers, ContactModelType type) {
+  const std::vector<GraspInput> grasps = MakeGrasps(fingers, type, 12345);
+  std::vector<graspeval::socp::Problem> problems;
+  for (const GraspInput& g : grasps) problems.push_back(RequiredForceProblem(g, Wrenches()[0]));
+  graspeval::socp::Solver solver;
+  solver.Setup(problems[0]);
+  size_t i = 0;
+  double iterations = 0.0;
+  for (auto _ : state) {
+    solver.Update(problems[i++ % problems.size()]);
+    graspeval::socp::Result r = solver.Solve();
+    iterations += r.iterations;
+    benchmark::DoNotOptimize(r);
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["solver_iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
+}
+
 void BM_Mechanics_AllScores_TwoFingerSoft(benchmark::State& s) { RunScores(s, 2, ContactModelType::kSoftFinger); }
 void BM_Mechanics_AllScores_FourFingerPoint(benchmark::State& s) { RunScores(s, 4, ContactModelType::kPointFriction); }
 void BM_Mechanics_AllScores_FourFingerSoft(benchmark::State& s) { RunScores(s, 4, ContactModelType::kSoftFinger); }
 void BM_Mechanics_RequiredForce_TwoFingerSoft(benchmark::State& s) { RunSocpOnly(s, 2, ContactModelType::kSoftFinger); }
 void BM_Mechanics_RequiredForce_FourFingerPoint(benchmark::State& s) { RunSocpOnly(s, 4, ContactModelType::kPointFriction); }
+
+void BM_Mechanics_RawUpdateSolve_TwoFingerSoft(benchmark::State& s) { RunRawUpdateSolve(s, 2, ContactModelType::kSoftFinger); }
+void BM_Mechanics_RawUpdateSolve_FourFingerPoint(benchmark::State& s) { RunRawUpdateSolve(s, 4, ContactModelType::kPointFriction); }
 
 void BM_Mechanics_Epsilon_FourFingerPoint(benchmark::State& state) {
   const std::vector<GraspInput> grasps = MakeGrasps(4, ContactModelType::kPointFriction, 12345);
@@ -96,4 +120,6 @@ BENCHMARK(BM_Mechanics_AllScores_FourFingerPoint)->ArgName("reuse")->Arg(1)->Arg
 BENCHMARK(BM_Mechanics_AllScores_FourFingerSoft)->ArgName("reuse")->Arg(1)->Arg(0);
 BENCHMARK(BM_Mechanics_RequiredForce_TwoFingerSoft)->ArgName("reuse")->Arg(1)->Arg(0);
 BENCHMARK(BM_Mechanics_RequiredForce_FourFingerPoint)->ArgName("reuse")->Arg(1)->Arg(0);
+BENCHMARK(BM_Mechanics_RawUpdateSolve_TwoFingerSoft);
+BENCHMARK(BM_Mechanics_RawUpdateSolve_FourFingerPoint);
 BENCHMARK(BM_Mechanics_Epsilon_FourFingerPoint);
