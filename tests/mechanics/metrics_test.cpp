@@ -485,6 +485,105 @@ TEST(Workspace, ReuseGivesTheSameAnswersAndSkipsSetups) {
   EXPECT_EQ(fresh.setups(), 2 * kGrasps);
 }
 
+// A workspace keeps one SOCP per (metric, model type, contact count, bounded)
+// and overwrites its numbers; shapes, models and coefficients alternate here
+// so that every kept problem is revisited after others, its cone rows are
+// rebuilt when mu or gamma change, and rank-deficient grasps (the SVD path)
+// are mixed in. Fresh builds through a non-reusing workspace are the oracle.
+TEST(Workspace, KeptProblemsGiveTheAnswersOfFreshBuilds) {
+  std::mt19937 rng(20240611);
+  std::normal_distribution<double> gauss;
+  std::uniform_int_distribution<int> pick(0, 1);
+  const ContactModelType types[] = {ContactModelType::kPointFriction, ContactModelType::kSoftFinger,
+                                    ContactModelType::kEllipticSoftFinger,
+                                    ContactModelType::kFrictionless};
+  MetricsWorkspace reuse;
+  MetricsWorkspace fresh(MetricsWorkspace::Options{false, {}});
+  const int kGrasps = 48;
+  int solved = 0, range_infeasible = 0, rank_deficient = 0;
+  for (int g = 0; g < kGrasps; ++g) {
+    GraspInput in;
+    in.model.type = types[(g / 2) % 4];
+    in.model.friction_coefficient = pick(rng) ? 0.3 : 0.6;
+    in.model.torsional_friction_coefficient_m = pick(rng) ? 0.005 : 0.01;
+    const int nc = in.model.type == ContactModelType::kFrictionless ? 6 + 2 * (g % 2) : 2 + g % 3;
+    if (g % 5 == 0) in.max_normal_force_n = 40.0;
+    in.center = Eigen::Vector3d(0.01 * gauss(rng), 0.01 * gauss(rng), 0.0);
+    for (int i = 0; i < nc; ++i) {
+      const double angle = 2.0 * M_PI * i / nc + 0.2 * gauss(rng);
+      const Eigen::Vector3d d = Eigen::Vector3d(std::cos(angle), std::sin(angle), 0.3 * gauss(rng)).normalized();
+      Eigen::Vector3d n = -d + 0.15 * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
+      // Exactly antipodal pairs every few grasps: rank 5 for point contacts.
+      if (nc == 2 && g % 3 == 0) n = i == 0 ? -d : d;
+      in.contacts.push_back({0.04 * d, n.normalized()});
+    }
+    if (nc == 2 && g % 3 == 0) in.contacts[1].position = -in.contacts[0].position;
+    const std::vector<ExternalWrench> wrenches{
+        Gravity(0.3 + 0.2 * pick(rng)),
+        {"twist", Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng)),
+         0.05 * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng))}};
+    SCOPED_TRACE("grasp " + std::to_string(g) + " " + std::string(ToString(in.model.type)) + " x" +
+                 std::to_string(nc));
+    const MetricSelection metrics{true, true, false, false};
+    const GraspScores a = ScoreGrasp(in, wrenches, metrics, &reuse);
+    const GraspScores b = ScoreGrasp(in, wrenches, metrics, &fresh);
+    const GraspScores c = ScoreGrasp(in, wrenches, metrics, nullptr);
+
+    // The rank certificate agrees with the SVD of the torque-scaled G.
+    const int svd_rank = NumericalRank(
+        Eigen::MatrixXd(GraspMatrix(in.contacts, in.model.type, in.center, in.TorqueReferenceLength())),
+        kRankRelativeTolerance);
+    EXPECT_EQ(a.force_closure->rank, svd_rank);
+    EXPECT_EQ(b.force_closure->rank, svd_rank);
+    rank_deficient += svd_rank < 6;
+    for (const GraspScores* other : {&b, &c}) {
+      EXPECT_EQ(a.force_closure->solver_status, other->force_closure->solver_status);
+      EXPECT_EQ(a.force_closure->value, other->force_closure->value);
+      if (std::isfinite(other->force_closure->margin)) {
+        EXPECT_NEAR(a.force_closure->margin, other->force_closure->margin, 1e-9);
+      } else {
+        EXPECT_EQ(a.force_closure->margin, other->force_closure->margin);
+      }
+      ASSERT_EQ(a.required_force.size(), wrenches.size());
+      for (size_t w = 0; w < wrenches.size(); ++w) {
+        const RequiredForceResult& ra = a.required_force[w];
+        const RequiredForceResult& rb = other->required_force[w];
+        ASSERT_EQ(ra.status, rb.status) << wrenches[w].name;
+        EXPECT_EQ(ra.solver_status, rb.solver_status);
+        EXPECT_EQ(ra.name, wrenches[w].name);
+        if (ra.status == RequiredForceStatus::kInfeasible) {
+          EXPECT_EQ(ra.max_normal_force_n, std::numeric_limits<double>::infinity());
+          ASSERT_EQ(ra.infeasibility_certificate.size(), rb.infeasibility_certificate.size());
+          EXPECT_LE((ra.infeasibility_certificate - rb.infeasibility_certificate).lpNorm<Eigen::Infinity>(), 1e-9);
+          continue;
+        }
+        if (ra.status != RequiredForceStatus::kSolved) continue;
+        EXPECT_NEAR(ra.max_normal_force_n, rb.max_normal_force_n, 1e-9);
+        EXPECT_NEAR(ra.total_normal_force_n, rb.total_normal_force_n, 1e-9);
+        EXPECT_NEAR(ra.wrench_residual, rb.wrench_residual, 1e-12);
+        ASSERT_EQ(ra.contact_forces.size(), rb.contact_forces.size());
+        for (size_t i = 0; i < ra.contact_forces.size(); ++i) {
+          EXPECT_LE((ra.contact_forces[i] - rb.contact_forces[i]).lpNorm<Eigen::Infinity>(), 1e-9);
+        }
+        EXPECT_LE(EquilibriumResidual(in, wrenches[w], ra), 1e-6);
+      }
+    }
+    for (const RequiredForceResult& r : a.required_force) {
+      solved += r.status == RequiredForceStatus::kSolved;
+      range_infeasible += r.status == RequiredForceStatus::kInfeasible &&
+                          r.solver_status == socp::Status::kPrimalInfeasible &&
+                          r.infeasibility_certificate.size() == 6 && svd_rank < 6;
+    }
+  }
+  // The mix reached every path: solved, infeasible outside the range, rank deficient,
+  // and the kept problems were updated rather than set up again.
+  EXPECT_GT(solved, kGrasps / 2);
+  EXPECT_GT(range_infeasible, 0);
+  EXPECT_GT(rank_deficient, 0);
+  EXPECT_GT(reuse.updates(), reuse.setups());
+  EXPECT_EQ(fresh.updates(), 0);
+}
+
 TEST(ScoreGrasp, RejectsBadInputNamingTheField) {
   GraspInput g = TwoFinger(Model(ContactModelType::kPointFriction));
   g.contacts[1].inward_normal.setZero();
