@@ -166,9 +166,19 @@ bool CertainlyFullRowRank(const SparseMatrix& a) {
   if (!(trace > 0.0) || !std::isfinite(trace)) return false;
   const Eigen::LLT<Matrix> llt(m);
   if (llt.info() != Eigen::Success) return false;
-  Matrix l_inv = Matrix::Identity();
-  llt.matrixL().solveInPlace(l_inv);
-  const double inverse_trace = l_inv.squaredNorm();
+  // ||L^-1||_F^2 column by column by forward substitution (the generic
+  // triangular solve is slower at this size).
+  const Matrix& l = llt.matrixLLT();
+  double inverse_trace = 0.0;
+  for (int j = 0; j < R; ++j) {
+    Eigen::Matrix<double, R, 1> x = Eigen::Matrix<double, R, 1>::Zero();
+    for (int i = j; i < R; ++i) {
+      double sum = i == j ? 1.0 : 0.0;
+      for (int q = j; q < i; ++q) sum -= l(i, q) * x[q];
+      x[i] = sum / l(i, i);
+      inverse_trace += x[i] * x[i];
+    }
+  }
   return std::isfinite(inverse_trace) && 1.0 / inverse_trace >= kCertainRankSquaredRatio * trace;
 }
 
@@ -183,6 +193,7 @@ void FillGraspColumns(const GraspInput& grasp, double torque_scale, SparseMatrix
   double* values = a->valuePtr();
   auto put = [&](int col, const Eigen::Vector3d& f, const Eigen::Vector3d& tau) {
     double* v = values + outer[col];
+    eigen_assert(outer[col + 1] - outer[col] >= 6 && a->innerIndexPtr()[outer[col] + 5] == 5);
     for (int r = 0; r < 3; ++r) v[r] = f[r];
     for (int r = 0; r < 3; ++r) v[3 + r] = tau[r] * torque_scale;
   };
