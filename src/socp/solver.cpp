@@ -68,6 +68,12 @@ double InfNorm(const Eigen::VectorXd& v) { return v.size() == 0 ? 0.0 : v.lpNorm
 bool AllFinite(const Eigen::VectorXd& v) { return v.size() == 0 || v.allFinite(); }
 
 bool AllFinite(const SparseMatrix& m) {
+  if (!m.isCompressed()) {  // values of an uncompressed matrix are not contiguous
+    for (int j = 0; j < m.outerSize(); ++j)
+      for (SparseMatrix::InnerIterator e(m, j); e; ++e)
+        if (!std::isfinite(e.value())) return false;
+    return true;
+  }
   for (int k = 0; k < m.nonZeros(); ++k)
     if (!std::isfinite(m.valuePtr()[k])) return false;
   return true;
@@ -190,6 +196,8 @@ struct Solver::Impl {
   Eigen::VectorXd inv_dcol, inv_ea, inv_eg;  // reciprocals, for the residual measures
   SparseMatrix As, Gs;
   Eigen::VectorXd cs, bs, hs;
+  // Equilibration work vectors (kept so that Update() does not allocate them).
+  Eigen::VectorXd eq_col_max, eq_row_a, eq_row_g, eq_fc, eq_fa, eq_fg;
 
   // Cone layout.
   struct Soc {
@@ -303,10 +311,27 @@ void Solver::Impl::Equilibrate() {
   dcol.setOnes(n);
   ea.setOnes(p);
   eg.setOnes(m);
-  As = orig.A;
-  Gs = orig.G;
+  // Same pattern as the stored copies after Setup(): copy the values only.
+  if (As.nonZeros() == orig.A.nonZeros() && As.rows() == orig.A.rows() && As.cols() == orig.A.cols() &&
+      As.isCompressed())
+    std::copy(orig.A.valuePtr(), orig.A.valuePtr() + orig.A.nonZeros(), As.valuePtr());
+  else
+    As = orig.A;
+  if (Gs.nonZeros() == orig.G.nonZeros() && Gs.rows() == orig.G.rows() && Gs.cols() == orig.G.cols() &&
+      Gs.isCompressed())
+    std::copy(orig.G.valuePtr(), orig.G.valuePtr() + orig.G.nonZeros(), Gs.valuePtr());
+  else
+    Gs = orig.G;
   if (settings.equilibrate) {
-    Eigen::VectorXd col_max(n), row_a(p), row_g(m);
+    Eigen::VectorXd& col_max = eq_col_max;
+    Eigen::VectorXd& row_a = eq_row_a;
+    Eigen::VectorXd& row_g = eq_row_g;
+    col_max.resize(n);
+    row_a.resize(p);
+    row_g.resize(m);
+    eq_fc.resize(n);
+    eq_fa.resize(p);
+    eq_fg.resize(m);
     for (int it = 0; it < settings.equilibration_iterations; ++it) {
       col_max.setZero();
       row_a.setZero();
@@ -337,7 +362,9 @@ void Solver::Impl::Equilibrate() {
       auto limit = [](double f, double total) {
         return std::clamp(f * total, kMinScale, kMaxScale) / total;
       };
-      Eigen::VectorXd fc(n), fa(p), fg(m);
+      Eigen::VectorXd& fc = eq_fc;
+      Eigen::VectorXd& fa = eq_fa;
+      Eigen::VectorXd& fg = eq_fg;
       for (int j = 0; j < n; ++j) fc[j] = limit(factor(col_max[j]), dcol[j]);
       for (int i = 0; i < p; ++i) fa[i] = limit(factor(row_a[i]), ea[i]);
       for (int i = 0; i < m; ++i) fg[i] = limit(factor(row_g[i]), eg[i]);
@@ -1335,6 +1362,9 @@ void Solver::Setup(const Problem& problem) {
       offset += q;
     }
   }
+  // A new pattern: the scaled copies are rebuilt, not overwritten.
+  d.As.resize(0, 0);
+  d.Gs.resize(0, 0);
   d.Equilibrate();
   d.BuildKkt();
   d.is_setup = true;
@@ -1346,16 +1376,20 @@ bool Solver::SamePattern(const Problem& problem) const {
   if (!d.is_setup) return false;
   if (problem.c.size() != d.n || problem.b.size() != d.p || problem.h.size() != d.m) return false;
   if (problem.cones.nonneg != d.orig.cones.nonneg || problem.cones.soc != d.orig.cones.soc) return false;
-  auto same = [](const SparseMatrix& a, const SparseMatrix& b) {
-    const SparseMatrix ca = Compressed(a);
-    if (ca.rows() != b.rows() || ca.cols() != b.cols() || ca.nonZeros() != b.nonZeros()) return false;
-    return std::equal(ca.outerIndexPtr(), ca.outerIndexPtr() + ca.cols() + 1, b.outerIndexPtr()) &&
-           std::equal(ca.innerIndexPtr(), ca.innerIndexPtr() + ca.nonZeros(), b.innerIndexPtr());
+  // `stored` is compressed; `a` is compared in place when it is compressed too.
+  auto same = [&d](const SparseMatrix& a, const SparseMatrix& stored) {
+    if (a.rows() == 0 && a.cols() == 0) return stored.rows() == 0 && stored.cols() == d.n;
+    if (!a.isCompressed()) {
+      const SparseMatrix ca = Compressed(a);
+      return ca.rows() == stored.rows() && ca.cols() == stored.cols() && ca.nonZeros() == stored.nonZeros() &&
+             std::equal(ca.outerIndexPtr(), ca.outerIndexPtr() + ca.cols() + 1, stored.outerIndexPtr()) &&
+             std::equal(ca.innerIndexPtr(), ca.innerIndexPtr() + ca.nonZeros(), stored.innerIndexPtr());
+    }
+    return a.rows() == stored.rows() && a.cols() == stored.cols() && a.nonZeros() == stored.nonZeros() &&
+           std::equal(a.outerIndexPtr(), a.outerIndexPtr() + a.cols() + 1, stored.outerIndexPtr()) &&
+           std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), stored.innerIndexPtr());
   };
-  SparseMatrix a = problem.A, g = problem.G;
-  if (a.rows() == 0 && a.cols() == 0) a.resize(0, d.n);
-  if (g.rows() == 0 && g.cols() == 0) g.resize(0, d.n);
-  return same(a, d.orig.A) && same(g, d.orig.G);
+  return same(problem.A, d.orig.A) && same(problem.G, d.orig.G);
 }
 
 void Solver::Update(const Problem& problem) {
@@ -1367,6 +1401,10 @@ void Solver::Update(const Problem& problem) {
         "socp::Solver::Update: the problem's sizes, cones or sparsity pattern differ from Setup()'s");
   // Copy the values into the stored pattern.
   auto copy_values = [](const SparseMatrix& src, SparseMatrix& dst) {
+    if (src.isCompressed()) {
+      std::copy(src.valuePtr(), src.valuePtr() + src.nonZeros(), dst.valuePtr());
+      return;
+    }
     const SparseMatrix c = Compressed(src);
     std::copy(c.valuePtr(), c.valuePtr() + c.nonZeros(), dst.valuePtr());
   };

@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 
 #include <cmath>
+#include <limits>
 
 #include "graspeval/socp/solver.hpp"
 #include "socp/internal.hpp"
@@ -416,6 +417,39 @@ TEST(Update, ReusesPatternAndMatchesFreshSolve) {
   bad.cones.soc = {3, 4};
   EXPECT_FALSE(solver.SamePattern(bad));
   EXPECT_THROW(solver.Update(bad), std::invalid_argument);
+}
+
+TEST(Update, UncompressedInputAndRepeatedSetup) {
+  auto k1 = MakeKnownProblem(15, 4, Cones{5, {4, 3}}, 34);
+  Solver solver;
+  solver.Setup(k1.problem);
+  ExpectOptimal(k1.problem, solver.Solve(), k1.optimum);
+  // The same problem handed over uncompressed (values not contiguous).
+  Problem loose = k1.problem;
+  loose.A.uncompress();
+  loose.G.uncompress();
+  ASSERT_FALSE(loose.G.isCompressed());
+  ASSERT_TRUE(solver.SamePattern(loose));
+  solver.Update(loose);
+  ExpectOptimal(k1.problem, solver.Solve(), k1.optimum);
+  // A NaN in an uncompressed matrix is still found.
+  Problem nan = loose;
+  nan.G.coeffRef(nan.G.rows() - 1, 0) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(solver.Update(nan), std::invalid_argument);
+  // Setup() again with the same sizes and number of entries but columns in
+  // another order: a new pattern, solved as from scratch.
+  Eigen::VectorXi perm(15);
+  for (int j = 0; j < 15; ++j) perm[j] = (j * 7) % 15;
+  const Eigen::PermutationMatrix<Eigen::Dynamic> P(perm);
+  Problem moved = k1.problem;
+  moved.A = SparseMatrix(k1.problem.A * P);
+  moved.G = SparseMatrix(k1.problem.G * P);
+  moved.c = P.transpose() * k1.problem.c;
+  ASSERT_EQ(moved.G.nonZeros(), k1.problem.G.nonZeros());
+  ASSERT_FALSE(solver.SamePattern(moved));
+  solver.Setup(moved);
+  const Result r = solver.Solve();
+  ExpectOptimal(moved, r, k1.optimum);
 }
 
 TEST(Status, MaxIterationsIsReported) {
