@@ -26,7 +26,9 @@ function(graspeval_add_test name)
   if(TARGET graspeval_cli)
     add_dependencies(${name} graspeval_cli)
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+  # Test names carry their suite's target name ("socp_solver_test.Solve.Foo"),
+  # so `ctest -R socp_` selects a component.
+  gtest_discover_tests(${name} TEST_PREFIX "${name}." PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 
