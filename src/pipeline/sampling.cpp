@@ -140,8 +140,9 @@ struct AntipodalSampler::Index {
   // and the filter answers those without touching the slot table.
   std::vector<std::uint64_t> filter;
   std::uint64_t filter_mask = 0;
+  std::uint64_t FilterBit(std::uint64_t hash) const { return (hash >> 20) & filter_mask; }
   bool MayHold(std::uint64_t hash) const {
-    const std::uint64_t bit = (hash >> 20) & filter_mask;
+    const std::uint64_t bit = FilterBit(hash);
     return (filter[bit >> 6] >> (bit & 63)) & 1u;
   }
   const Slot* Find(std::uint64_t key) const {
@@ -246,10 +247,11 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals, const
   for (size_t k = 0; k < m;) {
     size_t e = k + 1;
     while (e < m && keyed[e].first == keyed[k].first) ++e;
-    std::uint64_t h = Index::Hash(keyed[k].first) & index->mask;
+    const std::uint64_t hash = Index::Hash(keyed[k].first);
+    std::uint64_t h = hash & index->mask;
     while (index->slots[h].key != Index::kEmpty) h = (h + 1) & index->mask;
     index->slots[h] = {keyed[k].first, static_cast<int>(k), static_cast<int>(e)};
-    const std::uint64_t bit = (Index::Hash(keyed[k].first) >> 20) & index->filter_mask;
+    const std::uint64_t bit = index->FilterBit(hash);
     index->filter[bit >> 6] |= std::uint64_t{1} << (bit & 63);
     k = e;
   }

@@ -311,17 +311,9 @@ void Solver::Impl::Equilibrate() {
   dcol.setOnes(n);
   ea.setOnes(p);
   eg.setOnes(m);
-  // Same pattern as the stored copies after Setup(): copy the values only.
-  if (As.nonZeros() == orig.A.nonZeros() && As.rows() == orig.A.rows() && As.cols() == orig.A.cols() &&
-      As.isCompressed())
-    std::copy(orig.A.valuePtr(), orig.A.valuePtr() + orig.A.nonZeros(), As.valuePtr());
-  else
-    As = orig.A;
-  if (Gs.nonZeros() == orig.G.nonZeros() && Gs.rows() == orig.G.rows() && Gs.cols() == orig.G.cols() &&
-      Gs.isCompressed())
-    std::copy(orig.G.valuePtr(), orig.G.valuePtr() + orig.G.nonZeros(), Gs.valuePtr());
-  else
-    Gs = orig.G;
+  // As and Gs have orig's pattern (Setup() copies it): copy the values only.
+  std::copy(orig.A.valuePtr(), orig.A.valuePtr() + orig.A.nonZeros(), As.valuePtr());
+  std::copy(orig.G.valuePtr(), orig.G.valuePtr() + orig.G.nonZeros(), Gs.valuePtr());
   if (settings.equilibrate) {
     Eigen::VectorXd& col_max = eq_col_max;
     Eigen::VectorXd& row_a = eq_row_a;
@@ -1362,9 +1354,9 @@ void Solver::Setup(const Problem& problem) {
       offset += q;
     }
   }
-  // A new pattern: the scaled copies are rebuilt, not overwritten.
-  d.As.resize(0, 0);
-  d.Gs.resize(0, 0);
+  // The scaled copies take the new pattern; Equilibrate() overwrites values.
+  d.As = d.orig.A;
+  d.Gs = d.orig.G;
   d.Equilibrate();
   d.BuildKkt();
   d.is_setup = true;
