@@ -89,6 +89,8 @@ class SparseLdl {
   std::vector<int> lp_, parent_, lnz_, flag_, pattern_, li_;
   std::vector<int> row_ptr_, row_pattern_, row_slot_;  // per row of L: columns and slots
   std::vector<double> lx_, d_, dinv_, y_;  // dinv_: 1 / d_
+  typedef double Pair __attribute__((vector_size(16)));  // GCC/Clang vector extension
+  mutable std::vector<Pair> xy_;  // Solve2's interleaved right-hand sides
 };
 
 }  // namespace graspeval::socp::internal

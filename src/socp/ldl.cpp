@@ -45,6 +45,7 @@ void SparseLdl::Analyze(int n, const std::vector<int>& col_ptr, const std::vecto
   d_.assign(n, 0.0);
   dinv_.assign(n, 0.0);
   y_.assign(n, 0.0);
+  xy_.assign(n, Pair{0.0, 0.0});
   if (n > 0) {
     ldl_symbolic(n, const_cast<int*>(col_ptr.data()), const_cast<int*>(row_idx.data()), lp_.data(),
                  parent_.data(), lnz_.data(), flag_.data(), nullptr, nullptr);
@@ -150,33 +151,27 @@ void SparseLdl::Solve(double* x) const {
 }
 
 void SparseLdl::Solve2(double* x, double* y) const {
+  // The two right-hand sides are interleaved, so that every entry of L
+  // updates both with one two-lane multiply-subtract.
   const int* lp = lp_.data();
   const int* li = li_.data();
   const double* lx = lx_.data();
   const double* dinv = dinv_.data();
+  Pair* xy = xy_.data();
+  for (int j = 0; j < n_; ++j) xy[j] = Pair{x[j], y[j]};
   for (int j = 0; j < n_; ++j) {
-    const double xj = x[j], yj = y[j];
-    for (int p = lp[j]; p < lp[j + 1]; ++p) {
-      const int i = li[p];
-      const double l = lx[p];
-      x[i] -= l * xj;
-      y[i] -= l * yj;
-    }
+    const Pair v = xy[j];
+    for (int p = lp[j]; p < lp[j + 1]; ++p) xy[li[p]] -= lx[p] * v;
   }
-  for (int j = 0; j < n_; ++j) {
-    x[j] *= dinv[j];
-    y[j] *= dinv[j];
-  }
+  for (int j = 0; j < n_; ++j) xy[j] *= dinv[j];
   for (int j = n_ - 1; j >= 0; --j) {
-    double xj = x[j], yj = y[j];
-    for (int p = lp[j]; p < lp[j + 1]; ++p) {
-      const int i = li[p];
-      const double l = lx[p];
-      xj -= l * x[i];
-      yj -= l * y[i];
-    }
-    x[j] = xj;
-    y[j] = yj;
+    Pair v = xy[j];
+    for (int p = lp[j]; p < lp[j + 1]; ++p) v -= lx[p] * xy[li[p]];
+    xy[j] = v;
+  }
+  for (int j = 0; j < n_; ++j) {
+    x[j] = xy[j][0];
+    y[j] = xy[j][1];
   }
 }
 

@@ -5,3 +5,4 @@ graspeval_add_test(socp_cbf_test SOURCES test_cbf.cpp LIBS graspeval::socp LABEL
 graspeval_add_test(socp_cli_test SOURCES test_cli_socp.cpp LIBS graspeval::socp nlohmann_json::nlohmann_json LABELS unit)
 graspeval_add_test(socp_cvxopt_test SOURCES test_cvxopt_crosscheck.cpp LIBS graspeval::socp LABELS unit)
 graspeval_add_test(socp_no_alloc_test SOURCES test_no_alloc.cpp LIBS graspeval::socp LABELS unit)
+graspeval_add_test(socp_ldl_test SOURCES test_ldl.cpp LIBS graspeval::socp LABELS unit)
