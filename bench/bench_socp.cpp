@@ -15,7 +15,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstdio>
 #include <fstream>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -64,11 +66,21 @@ std::vector<Eigen::Vector3d> ContactPoints(int count) {
   return pts;
 }
 
-Problem RequiredForceProblem(int contacts, bool soft) {
+// The default wrench: gravity on 0.5 kg, slightly tilted, plus a small torque.
+Eigen::Matrix<double, 6, 1> DefaultWrench() {
+  Eigen::Matrix<double, 6, 1> w;
+  w << 0.3, -0.2, -4.905, 0.01, 0.02, -0.005;  // [f (N); tau (N m)]
+  return w;
+}
+
+// rotation turns the contact layout about the centre; wrench is [f; tau].
+Problem RequiredForceProblem(int contacts, bool soft, const Eigen::Matrix3d& rotation = Eigen::Matrix3d::Identity(),
+                             const Eigen::Matrix<double, 6, 1>& wrench = DefaultWrench()) {
   const double mu = 0.5, gamma = 0.01;
   const int k = soft ? 4 : 3;
   const int n = k * contacts + 1;
-  const std::vector<Eigen::Vector3d> pts = ContactPoints(contacts);
+  std::vector<Eigen::Vector3d> pts = ContactPoints(contacts);
+  for (Eigen::Vector3d& q : pts) q = rotation * q;
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(6, n);
   const int nonneg = contacts * (soft ? 3 : 1);
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(nonneg + 3 * contacts, n);
@@ -96,9 +108,7 @@ Problem RequiredForceProblem(int contacts, bool soft) {
   p.c[n - 1] = 1.0;
   p.A = a.sparseView();
   p.G = g.sparseView();
-  Eigen::VectorXd w(6);
-  w << 0.3, -0.2, -4.905, 0.01, 0.02, -0.005;  // external wrench [f; tau]
-  p.b = -w;
+  p.b = -wrench;
   p.h = Eigen::VectorXd::Zero(g.rows());
   p.cones.nonneg = nonneg;
   p.cones.soc.assign(contacts, 3);
@@ -137,6 +147,64 @@ void BM_RequiredForceSolve(benchmark::State& state) {
   Report(state, r, per_iteration);
 }
 BENCHMARK(BM_RequiredForceSolve)
+    ->ArgNames({"contacts", "soft"})
+    ->Args({2, 1})
+    ->Args({4, 1})
+    ->Args({8, 1})
+    ->Args({16, 0})
+    ->Unit(benchmark::kMicrosecond);
+
+// A family of kFamilySize required-force problems: the contact layout turned
+// by random rotations and a random wrench (gravity on 0.5 kg in a random
+// direction, torque of about 0.01 N m), fixed seed. One problem is solved per
+// benchmark iteration, in turn, each with its own Solver set up beforehand, so
+// the time is the mean solve time over the family: a single layout can be
+// easier or harder than most (the fixed 4-soft instance above takes 13
+// iterations, the family's median 11).
+constexpr int kFamilySize = 32;
+
+void BM_RequiredForceFamily(benchmark::State& state) {
+  const int contacts = static_cast<int>(state.range(0));
+  const bool soft = state.range(1) != 0;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> nd;
+  std::vector<Solver> solvers;
+  for (int i = 0; i < kFamilySize; ++i) {
+    Eigen::Quaterniond q(nd(rng), nd(rng), nd(rng), nd(rng));
+    q.normalize();
+    Eigen::Vector3d g(nd(rng), nd(rng), nd(rng));
+    g.normalize();
+    Eigen::Matrix<double, 6, 1> w;
+    w.head<3>() = 4.905 * g;
+    w.tail<3>() = 0.01 * Eigen::Vector3d(nd(rng), nd(rng), nd(rng));
+    const Problem p = RequiredForceProblem(contacts, soft, q.toRotationMatrix(), w);
+    char name[64];
+    std::snprintf(name, sizeof name, "%s%d_family%02d", soft ? "soft" : "point", contacts, i);
+    MaybeWriteCbf(p, name);
+    solvers.emplace_back(Settings{});
+    solvers.back().Setup(p);
+  }
+  std::vector<int> iterations(kFamilySize, 0);
+  int unsolved = 0, next = 0;
+  double per_iteration = 0.0;
+  for (auto _ : state) {
+    const graspeval::socp::Result r = solvers[next].Solve();
+    benchmark::DoNotOptimize(r.primal_objective);
+    per_iteration += 1e6 * r.solve_time_s / std::max(r.iterations, 1);
+    iterations[next] = r.iterations;
+    unsolved += r.status != graspeval::socp::Status::kSolved;
+    next = (next + 1) % kFamilySize;
+  }
+  std::sort(iterations.begin(), iterations.end());
+  double mean = 0.0;
+  for (int it : iterations) mean += it;
+  state.counters["mean_iterations"] = mean / kFamilySize;
+  state.counters["median_iterations"] = iterations[kFamilySize / 2];
+  state.counters["max_iterations"] = iterations.back();
+  state.counters["unsolved"] = unsolved;
+  state.counters["us_per_iteration"] = benchmark::Counter(per_iteration, benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_RequiredForceFamily)
     ->ArgNames({"contacts", "soft"})
     ->Args({2, 1})
     ->Args({4, 1})

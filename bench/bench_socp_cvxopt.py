@@ -3,10 +3,12 @@
 graspeval_bench with GRASPEVAL_BENCH_CBF_DIR set, and the DIMACS instances),
 for comparison with graspeval's SOCP solver on identical data.
 
-Usage: bench_socp_cvxopt.py FILE.cbf [FILE.cbf ...] [--repeat N]
+Usage: bench_socp_cvxopt.py FILE.cbf [FILE.cbf ...] [--repeat N] [--mean]
 (run it with an interpreter that has cvxopt, e.g. Debian's /usr/bin/python3
 with python3-cvxopt).
-Prints one line per file: name, status, objective, iterations, median seconds.
+Prints one line per file: name, status, objective, iterations, median seconds;
+with --mean, one line instead: the mean over the files of the median times and
+of the iterations (for the problem families, e.g. /tmp/cbf/soft4_family*.cbf).
 Supports the CBF subset used there: VAR cones F, L+, L-, Q; CON cones L=, L+, L-, Q.
 """
 import statistics
@@ -102,14 +104,18 @@ def read_cbf(path):
 def main(argv):
     repeat = 20
     files = []
+    mean = False
     k = 0
     while k < len(argv):
         if argv[k] == '--repeat':
             repeat = int(argv[k + 1]); k += 2
+        elif argv[k] == '--mean':
+            mean = True; k += 1
         else:
             files.append(argv[k]); k += 1
     solvers.options.update({'show_progress': False, 'abstol': 1e-8, 'reltol': 1e-8, 'feastol': 1e-8,
                             'maxiters': 100})
+    summary = []
     for f in files:
         c, G, h, dims, A, b, c0 = read_cbf(f)
         times, sol = [], None
@@ -118,8 +124,14 @@ def main(argv):
             sol = solvers.conelp(c, G, h, dims, A, b)
             times.append(time.perf_counter() - t0)
         obj = sol['primal objective'] + c0 if sol['primal objective'] is not None else float('nan')
-        print(f"{f.split('/')[-1]}\t{sol['status']}\tobjective {obj:.10g}\titerations {sol['iterations']}"
-              f"\tmedian {statistics.median(times) * 1e6:.1f} us")
+        summary.append((statistics.median(times), sol['iterations'], sol['status'] == 'optimal'))
+        if not mean:
+            print(f"{f.split('/')[-1]}\t{sol['status']}\tobjective {obj:.10g}\titerations {sol['iterations']}"
+                  f"\tmedian {statistics.median(times) * 1e6:.1f} us")
+    if mean and summary:
+        print(f"{len(summary)} files\tmean of medians {statistics.mean(t for t, _, _ in summary) * 1e6:.1f} us"
+              f"\tmean iterations {statistics.mean(i for _, i, _ in summary):.2f}"
+              f"\tnot optimal {sum(1 for _, _, ok in summary if not ok)}")
 
 
 if __name__ == '__main__':
