@@ -1,6 +1,7 @@
 // Primal-dual interior-point method on the homogeneous self-dual embedding,
-// with Nesterov-Todd scaling and Mehrotra's predictor-corrector, plus one
-// centrality corrector when the combined step is short. Iterative refinement
+// with Nesterov-Todd scaling and Mehrotra's predictor-corrector, whose
+// second-order term is held in a centrality box, plus one centrality corrector
+// when the combined step stops short of a full step. Iterative refinement
 // runs only once a step has missed its predicted residual reduction.
 //
 // Scaled problem (after Ruiz equilibration, x = Dc xs, y = Ea ys, z = Eg zs,
@@ -40,8 +41,9 @@ constexpr double kTerminalSigma = 1e-4;
 constexpr double kTerminalStepFraction = 0.9995;
 // Centrality corrector: tried when the combined step to the boundary is below
 // kCorrectorBelow; aims at that step plus kCorrectorReach; kept when the step
-// grows by kCorrectorGain at least.
-constexpr double kCorrectorBelow = 0.7;
+// grows by kCorrectorGain at least. kCorrectorBox (times sigma mu) is also the
+// box of the combined step's second-order term.
+constexpr double kCorrectorBelow = 1.0;
 constexpr double kCorrectorReach = 0.3;
 constexpr double kCorrectorBox[2] = {0.1, 10.0};
 constexpr double kCorrectorGain = 1.01;
@@ -273,6 +275,9 @@ struct Solver::Impl {
   void ApplyW(const Eigen::VectorXd& in, Eigen::VectorXd& out, bool inverse) const;
   void JordanProduct(const Eigen::VectorXd& a, const Eigen::VectorXd& b, Eigen::VectorXd& out) const;
   void JordanDivide(const Eigen::VectorXd& lam, const Eigen::VectorXd& r, Eigen::VectorXd& out) const;
+  // out = (the eigenvalues of v, per cone, moved into [lo, hi], each by at most
+  // hi downwards) - v.
+  void BoxCorrection(const Eigen::VectorXd& v, double lo, double hi, Eigen::VectorXd& out) const;
   double MinEigen(const Eigen::VectorXd& v) const;
   void AddIdentity(Eigen::VectorXd& v, double alpha) const;
   double MaxStep(const Eigen::VectorXd& v, const Eigen::VectorXd& dv) const;
@@ -830,6 +835,23 @@ void Solver::Impl::JordanDivide(const Eigen::VectorXd& lam, const Eigen::VectorX
   }
 }
 
+void Solver::Impl::BoxCorrection(const Eigen::VectorXd& v, double lo, double hi, Eigen::VectorXd& out) const {
+  auto move = [lo, hi](double e) { return std::max(std::clamp(e, lo, hi) - e, -hi); };
+  for (int i = 0; i < nonneg; ++i) out[i] = move(v[i]);
+  for (const Soc& c : socs) {
+    const double* pv = v.data() + c.offset;
+    double* t = out.data() + c.offset;
+    double nr = 0.0;
+    for (int i = 1; i < c.size; ++i) nr += pv[i] * pv[i];
+    nr = std::sqrt(nr);
+    const double t1 = move(pv[0] + nr), t2 = move(pv[0] - nr);
+    t[0] = 0.5 * (t1 + t2);
+    // Equal eigenvalues (nr = 0) get equal corrections: no vector part.
+    const double f = nr > 0.0 ? 0.5 * (t1 - t2) / nr : 0.0;
+    for (int i = 1; i < c.size; ++i) t[i] = f * pv[i];
+  }
+}
+
 double Solver::Impl::MinEigen(const Eigen::VectorXd& v) const {
   double mn = kInf;
   for (int i = 0; i < nonneg; ++i) mn = std::min(mn, v[i]);
@@ -1102,13 +1124,24 @@ Result Solver::Impl::Run() {
     dsa = ws2;  // W^{-1} ds_a
 
     // Combined direction: ds_rhs = -lambda o lambda - (W^{-1}ds_a) o (W dz_a) + sigma mu e.
+    // The second-order term v = (W^{-1}ds_a) o (W dz_a) is the complementarity
+    // of the full affine step; where its eigenvalues fall outside the box
+    // [kCorrectorBox[0], kCorrectorBox[1]] sigma mu, ds_rhs also carries the
+    // correction that would move them into it (a centrality correction at the
+    // full affine step, which needs no extra solve). Thin feasible sets, such as
+    // the torsion bounds of soft fingers, otherwise lose centrality over the
+    // iterations and take short steps.
+    const double box_lo = kCorrectorBox[0] * sigma * mu, box_hi = kCorrectorBox[1] * sigma * mu;
     JordanProduct(lambda, lambda, ws1);
     JordanProduct(dsa, dza, ws2);
-    ws3 = -ws1 - ws2;
+    BoxCorrection(ws2, box_lo, box_hi, cw3);
+    ws3 = -ws1 - ws2 + cw3;
     AddIdentity(ws3, sigma * mu);
     JordanDivide(lambda, ws3, ws2);  // xi = lambda \ ds_rhs
     ApplyW(ws2, ws1, false);          // W xi
-    const double dkappa_rhs = -kappa * tau - dkappa * dtau + sigma * mu;
+    const double tk2 = dkappa * dtau;  // the tau-kappa second-order term
+    const double dkappa_rhs =
+        -kappa * tau - tk2 + sigma * mu + std::max(std::clamp(tk2, box_lo, box_hi) - tk2, -box_hi);
     rhs_x = -(1.0 - sigma) * rx;
     rhs_y = (1.0 - sigma) * ry;
     rhs_z = (1.0 - sigma) * rz - ws1;
@@ -1153,10 +1186,9 @@ Result Solver::Impl::Run() {
     alpha = std::min(MaxStep(s, ds), MaxStep(z, dz));
     if (dtau < 0.0) alpha = std::min(alpha, -tau / dtau);
     if (dkappa < 0.0) alpha = std::min(alpha, -kappa / dkappa);
-    // A short combined step means that some complementarity products fell far
-    // out of proportion to sigma mu (thin feasible sets, such as the torsion
-    // bounds of soft fingers, do this): one centrality corrector (Gondzio's)
-    // aims the products at a longer trial step back into
+    // A combined step short of a full step means that some complementarity
+    // products fell out of proportion to sigma mu: one centrality corrector
+    // (Gondzio's) aims the products at a longer trial step back into
     // [kCorrectorBox[0], kCorrectorBox[1]] sigma mu, and is kept only if the step
     // grows. Its right-hand side has no linear residual, so the residuals still
     // fall as predicted.
@@ -1169,25 +1201,7 @@ Result Solver::Impl::Run() {
       cw1 = lambda + alpha_t * cw1;
       cw3 = lambda + alpha_t * cw3;
       JordanProduct(cw3, cw1, cw2);  // trial complementarity products
-      // Target: their eigenvalues moved into [lo, hi].
-      for (int i = 0; i < nonneg; ++i) {
-        const double v = cw2[i];
-        cw3[i] = std::max(std::clamp(v, lo, hi) - v, -hi);
-      }
-      for (const Soc& c : socs) {
-        const double* pv = cw2.data() + c.offset;
-        double* t = cw3.data() + c.offset;
-        double nr = 0.0;
-        for (int i = 1; i < c.size; ++i) nr += pv[i] * pv[i];
-        nr = std::sqrt(nr);
-        const double l1 = pv[0] + nr, l2 = pv[0] - nr;
-        const double t1 = std::max(std::clamp(l1, lo, hi) - l1, -hi);
-        const double t2 = std::max(std::clamp(l2, lo, hi) - l2, -hi);
-        t[0] = 0.5 * (t1 + t2);
-        // Equal eigenvalues (nr = 0) get equal corrections: no vector part.
-        const double f = nr > 0.0 ? 0.5 * (t1 - t2) / nr : 0.0;
-        for (int i = 1; i < c.size; ++i) t[i] = f * pv[i];
-      }
+      BoxCorrection(cw2, lo, hi, cw3);  // target: their eigenvalues moved into [lo, hi]
       const double ptk = (tau + alpha_t * dtau) * (kappa + alpha_t * dkappa);
       const double ttk = std::max(std::clamp(ptk, lo, hi) - ptk, -hi);
       JordanDivide(lambda, cw3, cw2);  // xi_c
