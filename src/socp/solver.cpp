@@ -40,13 +40,14 @@ constexpr double kStepFraction = 0.99;
 constexpr double kTerminalSigma = 1e-4;
 constexpr double kTerminalStepFraction = 0.9995;
 // Centrality corrector: tried when the combined step to the boundary is below
-// kCorrectorBelow; aims at that step plus kCorrectorReach; kept when the step
-// grows by kCorrectorGain at least. kCorrectorBox (times sigma mu) is also the
-// box of the combined step's second-order term.
+// kCorrectorBelow; aims at that step plus kCorrectorReach; kept when its step is
+// at least kCorrectorGain times the combined one. kCorrectorBox (times sigma mu)
+// is also the box of the combined step's second-order term outside the
+// terminal phase.
 constexpr double kCorrectorBelow = 1.0;
 constexpr double kCorrectorReach = 0.3;
 constexpr double kCorrectorBox[2] = {0.1, 10.0};
-constexpr double kCorrectorGain = 1.01;
+constexpr double kCorrectorGain = 1.0;
 constexpr double kMinScale = 1e-4;  // bounds of the accumulated equilibration
 constexpr double kMaxScale = 1e4;
 constexpr double kInitialMargin = 1e-8;  // relative cone margin of the initial point
@@ -1130,18 +1131,25 @@ Result Solver::Impl::Run() {
     // correction that would move them into it (a centrality correction at the
     // full affine step, which needs no extra solve). Thin feasible sets, such as
     // the torsion bounds of soft fingers, otherwise lose centrality over the
-    // iterations and take short steps.
+    // iterations and take short steps. Not in the terminal phase: there the box
+    // is tiny, and the correction would drive the complementarity down faster
+    // than the residuals, which then stall just above the tolerance.
+    const bool boxed = sigma >= kTerminalSigma;
     const double box_lo = kCorrectorBox[0] * sigma * mu, box_hi = kCorrectorBox[1] * sigma * mu;
     JordanProduct(lambda, lambda, ws1);
     JordanProduct(dsa, dza, ws2);
-    BoxCorrection(ws2, box_lo, box_hi, cw3);
-    ws3 = -ws1 - ws2 + cw3;
+    if (boxed) {
+      BoxCorrection(ws2, box_lo, box_hi, cw3);
+      ws3 = -ws1 - ws2 + cw3;
+    } else {
+      ws3 = -ws1 - ws2;
+    }
     AddIdentity(ws3, sigma * mu);
     JordanDivide(lambda, ws3, ws2);  // xi = lambda \ ds_rhs
     ApplyW(ws2, ws1, false);          // W xi
     const double tk2 = dkappa * dtau;  // the tau-kappa second-order term
-    const double dkappa_rhs =
-        -kappa * tau - tk2 + sigma * mu + std::max(std::clamp(tk2, box_lo, box_hi) - tk2, -box_hi);
+    const double dkappa_rhs = -kappa * tau - tk2 + sigma * mu +
+                              (boxed ? std::max(std::clamp(tk2, box_lo, box_hi) - tk2, -box_hi) : 0.0);
     rhs_x = -(1.0 - sigma) * rx;
     rhs_y = (1.0 - sigma) * ry;
     rhs_z = (1.0 - sigma) * rz - ws1;
@@ -1190,8 +1198,8 @@ Result Solver::Impl::Run() {
     // products fell out of proportion to sigma mu: one centrality corrector
     // (Gondzio's) aims the products at a longer trial step back into
     // [kCorrectorBox[0], kCorrectorBox[1]] sigma mu, and is kept only if the step
-    // grows. Its right-hand side has no linear residual, so the residuals still
-    // fall as predicted.
+    // does not shrink. Its right-hand side has no linear residual, so the
+    // residuals still fall as predicted.
     if (!any_expanded && alpha < kCorrectorBelow) {
       const double alpha_t = std::min(1.0, alpha + kCorrectorReach);
       const double smu = sigma * mu, lo = kCorrectorBox[0] * smu, hi = kCorrectorBox[1] * smu;
