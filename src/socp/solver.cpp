@@ -1,7 +1,7 @@
 // Primal-dual interior-point method on the homogeneous self-dual embedding,
 // with Nesterov-Todd scaling and Mehrotra's predictor-corrector, whose
 // second-order term is held in a centrality box, plus one centrality corrector
-// when the combined step stops short of a full step. Iterative refinement
+// when the combined step is short. Iterative refinement
 // runs only once a step has missed its predicted residual reduction.
 //
 // Scaled problem (after Ruiz equilibration, x = Dc xs, y = Ea ys, z = Eg zs,
@@ -43,8 +43,10 @@ constexpr double kTerminalStepFraction = 0.9995;
 // kCorrectorBelow; aims at that step plus kCorrectorReach; kept when its step is
 // at least kCorrectorGain times the combined one. kCorrectorBox (times sigma mu)
 // is also the box of the combined step's second-order term outside the
-// terminal phase.
-constexpr double kCorrectorBelow = 1.0;
+// terminal phase. The corrector costs an extra solve: tried on every step short
+// of a full one it saves about as many iterations as its cost (grasp-size
+// families), so it runs only below 0.7.
+constexpr double kCorrectorBelow = 0.7;
 constexpr double kCorrectorReach = 0.3;
 constexpr double kCorrectorBox[2] = {0.1, 10.0};
 constexpr double kCorrectorGain = 1.0;
@@ -1194,8 +1196,8 @@ Result Solver::Impl::Run() {
     alpha = std::min(MaxStep(s, ds), MaxStep(z, dz));
     if (dtau < 0.0) alpha = std::min(alpha, -tau / dtau);
     if (dkappa < 0.0) alpha = std::min(alpha, -kappa / dkappa);
-    // A combined step short of a full step means that some complementarity
-    // products fell out of proportion to sigma mu: one centrality corrector
+    // A short combined step means that some complementarity products fell
+    // far out of proportion to sigma mu: one centrality corrector
     // (Gondzio's) aims the products at a longer trial step back into
     // [kCorrectorBox[0], kCorrectorBox[1]] sigma mu, and is kept only if the step
     // does not shrink. Its right-hand side has no linear residual, so the
