@@ -156,12 +156,13 @@ BENCHMARK(BM_RequiredForceSolve)
 
 // A family of kFamilySize required-force problems: the contact layout turned
 // by random rotations and a random wrench (gravity on 0.5 kg in a random
-// direction, torque of about 0.01 N m), fixed seed. One problem is solved per
-// benchmark iteration, in turn, each with its own Solver set up beforehand, so
-// the time is the mean solve time over the family: a single layout can be
-// easier or harder than most (the fixed 4-soft instance above takes 13
-// iterations, the family's median 11).
+// direction, torque of about 0.01 N m), fixed seed. Each problem has its own
+// Solver, set up beforehand, and is solved kFamilyRuns times in a row before
+// the next one (warm caches, as when one problem is solved repeatedly and as
+// the peers' per-problem medians are taken), so the time is the mean solve
+// time over the family: a single layout can be easier or harder than most.
 constexpr int kFamilySize = 32;
+constexpr int kFamilyRuns = 64;
 
 void BM_RequiredForceFamily(benchmark::State& state) {
   const int contacts = static_cast<int>(state.range(0));
@@ -185,15 +186,19 @@ void BM_RequiredForceFamily(benchmark::State& state) {
     solvers.back().Setup(p);
   }
   std::vector<int> iterations(kFamilySize, 0);
-  int unsolved = 0, next = 0;
+  std::vector<char> unsolved(kFamilySize, 0);
+  int next = 0, runs = 0;
   double per_iteration = 0.0;
   for (auto _ : state) {
     const graspeval::socp::Result r = solvers[next].Solve();
     benchmark::DoNotOptimize(r.primal_objective);
     per_iteration += 1e6 * r.solve_time_s / std::max(r.iterations, 1);
     iterations[next] = r.iterations;
-    unsolved += r.status != graspeval::socp::Status::kSolved;
-    next = (next + 1) % kFamilySize;
+    unsolved[next] = r.status != graspeval::socp::Status::kSolved;
+    if (++runs == kFamilyRuns) {
+      runs = 0;
+      next = (next + 1) % kFamilySize;
+    }
   }
   std::sort(iterations.begin(), iterations.end());
   double mean = 0.0;
@@ -201,7 +206,7 @@ void BM_RequiredForceFamily(benchmark::State& state) {
   state.counters["mean_iterations"] = mean / kFamilySize;
   state.counters["median_iterations"] = iterations[kFamilySize / 2];
   state.counters["max_iterations"] = iterations.back();
-  state.counters["unsolved"] = unsolved;
+  state.counters["unsolved"] = std::count(unsolved.begin(), unsolved.end(), 1);
   state.counters["us_per_iteration"] = benchmark::Counter(per_iteration, benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(BM_RequiredForceFamily)
