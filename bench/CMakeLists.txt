@@ -14,3 +14,27 @@ target_compile_definitions(graspeval_bench PRIVATE
   GRASPEVAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   GRASPEVAL_TEST_TMPDIR="${PROJECT_BINARY_DIR}/bench_tmp")
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/bench_tmp)
+
+# Optional comparison with ECOS: point GRASPEVAL_ECOS_SOURCE_DIR at an ECOS
+# 2.0.x source tree (for example a checkout of github.com/embotech/ecos) to
+# build graspeval_bench_ecos, which times ECOS beside graspeval on the same
+# problems. ECOS is compiled from that tree with its own default flags and is
+# not a dependency of graspeval; nothing of it is kept in this repository.
+set(GRASPEVAL_ECOS_SOURCE_DIR "" CACHE PATH "ECOS source tree for graspeval_bench_ecos (optional)")
+if(GRASPEVAL_ECOS_SOURCE_DIR)
+  set(ecos_dir ${GRASPEVAL_ECOS_SOURCE_DIR})
+  file(GLOB ecos_sources ${ecos_dir}/src/*.c ${ecos_dir}/external/amd/src/*.c ${ecos_dir}/external/ldl/src/ldl.c)
+  list(FILTER ecos_sources EXCLUDE REGEX "runecos.*\\.c$|amd_dump\\.c$")
+  if(NOT ecos_sources)
+    message(FATAL_ERROR "GRASPEVAL_ECOS_SOURCE_DIR=${ecos_dir}: no ECOS sources (src/*.c) found")
+  endif()
+  add_library(graspeval_ecos_peer STATIC ${ecos_sources})
+  target_include_directories(graspeval_ecos_peer PUBLIC ${ecos_dir}/include ${ecos_dir}/external/SuiteSparse_config
+    ${ecos_dir}/external/amd/include ${ecos_dir}/external/ldl/include)
+  # ECOS's own Makefile settings: long indices, -O2.
+  target_compile_definitions(graspeval_ecos_peer PUBLIC LDL_LONG DLONG CTRLC=1)
+  target_compile_options(graspeval_ecos_peer PRIVATE -O2 -w)
+  target_link_libraries(graspeval_ecos_peer PUBLIC m)
+  add_executable(graspeval_bench_ecos bench_socp_ecos.cpp)
+  target_link_libraries(graspeval_bench_ecos PRIVATE graspeval_ecos_peer graspeval::socp graspeval_warnings)
+endif()
