@@ -39,6 +39,12 @@ constexpr double kStepFraction = 0.99;
 // kTerminalStepFraction of it (2000x per iteration).
 constexpr double kTerminalSigma = 1e-4;
 constexpr double kTerminalStepFraction = 0.9995;
+// Deeper still (sigma below 1e-8: the affine step reached 0.998 of the way),
+// the prediction is nearly exact and 0.9999 of the way (10^4x) usually ends
+// the solve one iteration earlier: a fixed 2-soft-finger problem at 3e-8
+// after 5 iterations with 0.9995 reaches 6e-9.
+constexpr double kDeepTerminalSigma = 1e-8;
+constexpr double kDeepTerminalStepFraction = 0.9999;
 // Centrality corrector: tried when the combined step to the boundary is below
 // kCorrectorBelow; aims at that step plus kCorrectorReach; kept when its step is
 // at least kCorrectorGain times the combined one. kCorrectorBox (times sigma mu)
@@ -1240,7 +1246,10 @@ Result Solver::Impl::Run() {
         alpha = a2;
       }
     }
-    alpha = std::min(1.0, (sigma < kTerminalSigma ? kTerminalStepFraction : kStepFraction) * alpha);
+    const double fraction = sigma < kDeepTerminalSigma ? kDeepTerminalStepFraction
+                            : sigma < kTerminalSigma   ? kTerminalStepFraction
+                                                       : kStepFraction;
+    alpha = std::min(1.0, fraction * alpha);
     if (verbose) std::fprintf(stderr, "    step %.3e sigma %.3e\n", alpha, sigma);
     if (!std::isfinite(alpha) || !(dtau == dtau)) { outcome = Outcome::kNumerical; break; }
     if (alpha < 1e-10) { outcome = Outcome::kStall; break; }

@@ -522,19 +522,22 @@ TEST(KnownAnswer, LoboGraspExample) {
 // sphere turned by a random rotation, random wrench. The torsion bounds make
 // the feasible set thin, and iterates that lose centrality there take short
 // steps for several iterations.
-Problem ThinSoftFingerProblem(std::mt19937& rng) {
+Problem ThinSoftFingerProblem(std::mt19937& rng, int contacts = 4) {
   std::normal_distribution<double> nd;
   Eigen::Quaterniond q(nd(rng), nd(rng), nd(rng), nd(rng));
   q.normalize();
   const Eigen::Matrix3d rot = q.toRotationMatrix();
-  const int contacts = 4, k = 4, n = k * contacts + 1;
+  const int k = 4, n = k * contacts + 1;
   const double mu = 0.5, gamma = 0.01, radius = 0.03;
   const double golden = std::acos(-1.0) * (3.0 - std::sqrt(5.0));
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(6, n), g = Eigen::MatrixXd::Zero(6 * contacts, n);
   for (int i = 0; i < contacts; ++i) {
+    // Two contacts are antipodal (a pinch); more lie on a golden spiral.
     const double zc = 1.0 - (i + 0.5) * 2.0 / contacts, rc = std::sqrt(1.0 - zc * zc);
-    const Eigen::Vector3d pt = rot * Eigen::Vector3d(radius * rc * std::cos(golden * i),
-                                                     radius * rc * std::sin(golden * i), radius * zc);
+    const Eigen::Vector3d pt =
+        contacts == 2 ? Eigen::Vector3d(rot.col(0) * (i == 0 ? radius : -radius))
+                      : Eigen::Vector3d(rot * Eigen::Vector3d(radius * rc * std::cos(golden * i),
+                                                              radius * rc * std::sin(golden * i), radius * zc));
     const Eigen::Vector3d nrm = -pt.normalized();
     const Eigen::Vector3d t = nrm.unitOrthogonal(), o = nrm.cross(t);
     Eigen::Matrix3d r;
@@ -570,27 +573,39 @@ Problem ThinSoftFingerProblem(std::mt19937& rng) {
   return pr;
 }
 
-// Every problem of the family is solved to 1e-8 on the original data, within
-// an iteration budget that the centrality safeguards make: holding the
-// second-order term of the combined step in the centrality box cut the mean
-// over these 60 problems from 10.53 to 9.50 iterations. The budget, 10.0,
-// leaves half an iteration of drift either way.
-TEST(Convergence, ThinSoftFingerFamilyWithinIterationBudget) {
+// Solves kFamily problems of the family (fixed seed), each to 1e-8 on the
+// original data, and returns the mean iteration count.
+double FamilyMeanIterations(int contacts) {
+  constexpr int kFamily = 60;
   std::mt19937 rng(7);
-  constexpr int kProblems = 60;
   int total = 0;
-  for (int i = 0; i < kProblems; ++i) {
-    const Problem pr = ThinSoftFingerProblem(rng);
+  for (int i = 0; i < kFamily; ++i) {
+    const Problem pr = ThinSoftFingerProblem(rng, contacts);
     const Result r = Solve(pr);
-    ASSERT_EQ(r.status, Status::kSolved) << "problem " << i;
+    EXPECT_EQ(r.status, Status::kSolved) << "problem " << i;
     const auto res = Check(pr, r.x, r.y, r.z, r.s);
     EXPECT_LE(res.primal, 1e-8) << "problem " << i;
     EXPECT_LE(res.dual, 1e-8) << "problem " << i;
     EXPECT_LE(std::abs(r.primal_objective - r.dual_objective), 1e-7 * (1.0 + std::abs(r.primal_objective)));
     total += r.iterations;
   }
-  const double mean = static_cast<double>(total) / kProblems;
-  EXPECT_LE(mean, 10.0) << "mean iterations over the family";
+  return static_cast<double>(total) / kFamily;
+}
+
+// Iteration budgets that the centrality and terminal-step rules make. They
+// are upper bounds: a change that needs more iterations fails here.
+// Four fingers: holding the second-order term of the combined step in the
+// centrality box cut the mean over these 60 problems from 10.53 to 9.50; the
+// budget, 10.0, leaves half an iteration either way.
+TEST(Convergence, ThinSoftFingerFamilyWithinIterationBudget) {
+  EXPECT_LE(FamilyMeanIterations(4), 10.0);
+}
+
+// Pinches (two antipodal soft fingers): the deep-terminal step (0.9999 of the
+// way once sigma < 1e-8) ends 7 of these 60 solves an iteration earlier, mean
+// 5.20 -> 5.08.
+TEST(Convergence, PinchFamilyWithinIterationBudget) {
+  EXPECT_LE(FamilyMeanIterations(2), 5.15);
 }
 
 }  // namespace
