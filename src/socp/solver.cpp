@@ -40,9 +40,9 @@ constexpr double kStepFraction = 0.99;
 constexpr double kTerminalSigma = 1e-4;
 constexpr double kTerminalStepFraction = 0.9995;
 // Deeper still (sigma below 1e-8: the affine step reached 0.998 of the way),
-// the prediction is nearly exact and 0.9999 of the way (10^4x) usually ends
-// the solve one iteration earlier: a fixed 2-soft-finger problem at 3e-8
-// after 5 iterations with 0.9995 reaches 6e-9.
+// the prediction is nearly exact and a step of 0.9999 of the way (10^4x) can
+// end the solve an iteration earlier: the 2-soft-finger benchmark problem ends
+// its 5th iteration at a primal residual of 3.0e-8 with 0.9995, 5.7e-9 with 0.9999.
 constexpr double kDeepTerminalSigma = 1e-8;
 constexpr double kDeepTerminalStepFraction = 0.9999;
 // Centrality corrector: tried when the combined step to the boundary is below
