@@ -78,6 +78,10 @@ double InfNorm(const Eigen::VectorXd& v) { return v.size() == 0 ? 0.0 : v.lpNorm
 
 bool AllFinite(const Eigen::VectorXd& v) { return v.size() == 0 || v.allFinite(); }
 
+// The correction that moves e into [lo, hi], downwards by at most hi: the
+// centrality box's rule for one eigenvalue of a complementarity product.
+double BoxMove(double e, double lo, double hi) { return std::max(std::clamp(e, lo, hi) - e, -hi); }
+
 bool AllFinite(const SparseMatrix& m) {
   if (!m.isCompressed()) {  // values of an uncompressed matrix are not contiguous
     for (int j = 0; j < m.outerSize(); ++j)
@@ -845,15 +849,14 @@ void Solver::Impl::JordanDivide(const Eigen::VectorXd& lam, const Eigen::VectorX
 }
 
 void Solver::Impl::BoxCorrection(const Eigen::VectorXd& v, double lo, double hi, Eigen::VectorXd& out) const {
-  auto move = [lo, hi](double e) { return std::max(std::clamp(e, lo, hi) - e, -hi); };
-  for (int i = 0; i < nonneg; ++i) out[i] = move(v[i]);
+  for (int i = 0; i < nonneg; ++i) out[i] = BoxMove(v[i], lo, hi);
   for (const Soc& c : socs) {
     const double* pv = v.data() + c.offset;
     double* t = out.data() + c.offset;
     double nr = 0.0;
     for (int i = 1; i < c.size; ++i) nr += pv[i] * pv[i];
     nr = std::sqrt(nr);
-    const double t1 = move(pv[0] + nr), t2 = move(pv[0] - nr);
+    const double t1 = BoxMove(pv[0] + nr, lo, hi), t2 = BoxMove(pv[0] - nr, lo, hi);
     t[0] = 0.5 * (t1 + t2);
     // Equal eigenvalues (nr = 0) get equal corrections: no vector part.
     const double f = nr > 0.0 ? 0.5 * (t1 - t2) / nr : 0.0;
@@ -1157,7 +1160,7 @@ Result Solver::Impl::Run() {
     ApplyW(ws2, ws1, false);          // W xi
     const double tk2 = dkappa * dtau;  // the tau-kappa second-order term
     const double dkappa_rhs = -kappa * tau - tk2 + sigma * mu +
-                              (boxed ? std::max(std::clamp(tk2, box_lo, box_hi) - tk2, -box_hi) : 0.0);
+                              (boxed ? BoxMove(tk2, box_lo, box_hi) : 0.0);
     rhs_x = -(1.0 - sigma) * rx;
     rhs_y = (1.0 - sigma) * ry;
     rhs_z = (1.0 - sigma) * rz - ws1;
@@ -1219,7 +1222,7 @@ Result Solver::Impl::Run() {
       JordanProduct(cw3, cw1, cw2);  // trial complementarity products
       BoxCorrection(cw2, lo, hi, cw3);  // target: their eigenvalues moved into [lo, hi]
       const double ptk = (tau + alpha_t * dtau) * (kappa + alpha_t * dkappa);
-      const double ttk = std::max(std::clamp(ptk, lo, hi) - ptk, -hi);
+      const double ttk = BoxMove(ptk, lo, hi);
       JordanDivide(lambda, cw3, cw2);  // xi_c
       ApplyW(cw2, cw1, false);
       rhs_z = -cw1;
@@ -1401,18 +1404,16 @@ bool Solver::SamePattern(const Problem& problem) const {
   if (!d.is_setup) return false;
   if (problem.c.size() != d.n || problem.b.size() != d.p || problem.h.size() != d.m) return false;
   if (problem.cones.nonneg != d.orig.cones.nonneg || problem.cones.soc != d.orig.cones.soc) return false;
-  // `stored` is compressed; `a` is compared in place when it is compressed too.
-  auto same = [&d](const SparseMatrix& a, const SparseMatrix& stored) {
-    if (a.rows() == 0 && a.cols() == 0) return stored.rows() == 0 && stored.cols() == d.n;
-    if (!a.isCompressed()) {
-      const SparseMatrix ca = Compressed(a);
-      return ca.rows() == stored.rows() && ca.cols() == stored.cols() && ca.nonZeros() == stored.nonZeros() &&
-             std::equal(ca.outerIndexPtr(), ca.outerIndexPtr() + ca.cols() + 1, stored.outerIndexPtr()) &&
-             std::equal(ca.innerIndexPtr(), ca.innerIndexPtr() + ca.nonZeros(), stored.innerIndexPtr());
-    }
+  // Both compressed: same sizes and index arrays.
+  auto same_compressed = [](const SparseMatrix& a, const SparseMatrix& stored) {
     return a.rows() == stored.rows() && a.cols() == stored.cols() && a.nonZeros() == stored.nonZeros() &&
            std::equal(a.outerIndexPtr(), a.outerIndexPtr() + a.cols() + 1, stored.outerIndexPtr()) &&
            std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), stored.innerIndexPtr());
+  };
+  // `stored` is compressed; `a` is compared in place when it is compressed too.
+  auto same = [&d, &same_compressed](const SparseMatrix& a, const SparseMatrix& stored) {
+    if (a.rows() == 0 && a.cols() == 0) return stored.rows() == 0 && stored.cols() == d.n;
+    return a.isCompressed() ? same_compressed(a, stored) : same_compressed(Compressed(a), stored);
   };
   return same(problem.A, d.orig.A) && same(problem.G, d.orig.G);
 }
