@@ -6,14 +6,10 @@
 // that bench/bench_socp_cvxopt.py can time another solver on identical data.
 #include <benchmark/benchmark.h>
 
-#include <Eigen/Geometry>
-
 #include <algorithm>
-#include <cmath>
 #include <cstdlib>
 #include <cstdio>
 #include <fstream>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -72,10 +68,12 @@ BENCHMARK(BM_RequiredForceSolve)
 // direction, torque of about 0.01 N m), fixed seed. Each problem has its own
 // Solver, set up beforehand, and is solved kFamilyRuns times in a row before
 // the next one (warm caches, as when one problem is solved repeatedly and as
-// the peers' per-problem medians are taken), so the time is the mean solve
-// time over the family: a single layout can be easier or harder than most.
+// the peers' per-problem medians are taken); the benchmark runs a whole
+// number of such rounds, so the time is the mean solve time over the family:
+// a single layout can be easier or harder than most.
 constexpr int kFamilySize = 32;
 constexpr int kFamilyRuns = 64;
+constexpr int kFamilyRounds = 4;
 
 void BM_RequiredForceFamily(benchmark::State& state) {
   const int contacts = static_cast<int>(state.range(0));
@@ -119,6 +117,7 @@ BENCHMARK(BM_RequiredForceFamily)
     ->Args({4, 1})
     ->Args({8, 1})
     ->Args({16, 0})
+    ->Iterations(kFamilySize * kFamilyRuns * kFamilyRounds)
     ->Unit(benchmark::kMicrosecond);
 
 void BM_RequiredForceUpdateSolve(benchmark::State& state) {
