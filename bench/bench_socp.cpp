@@ -1,7 +1,8 @@
 // Benchmarks of graspeval::socp: grasp-sized required-force SOCPs (timed Solve()
 // after Setup, and Update + Solve), and the DIMACS instances. Counters: the
 // interior-point iterations, the status, the objective and us_per_iteration.
-// The problems are built in socp_grasp_problems.hpp.
+// The problems are built in tests/socp/socp_grasp_problems.hpp (the solver
+// tests use the same family).
 // Setting GRASPEVAL_BENCH_CBF_DIR writes each grasp problem there as CBF so
 // that bench/bench_socp_cvxopt.py can time another solver on identical data.
 #include <benchmark/benchmark.h>
@@ -15,11 +16,11 @@
 
 #include "graspeval/socp/cbf.hpp"
 #include "graspeval/socp/solver.hpp"
-#include "socp_grasp_problems.hpp"
+#include "socp/socp_grasp_problems.hpp"
 
 namespace {
 
-using graspeval::bench::RequiredForceProblem;
+using graspeval::socp::test::RequiredForceProblem;
 using graspeval::socp::Problem;
 using graspeval::socp::Settings;
 using graspeval::socp::Solver;
@@ -78,7 +79,7 @@ constexpr int kFamilyRounds = 4;
 void BM_RequiredForceFamily(benchmark::State& state) {
   const int contacts = static_cast<int>(state.range(0));
   const bool soft = state.range(1) != 0;
-  const std::vector<Problem> family = graspeval::bench::RequiredForceFamily(contacts, soft, kFamilySize);
+  const std::vector<Problem> family = graspeval::socp::test::RequiredForceFamily(contacts, soft, kFamilySize);
   std::vector<Solver> solvers;
   for (int i = 0; i < kFamilySize; ++i) {
     char name[64];

@@ -18,7 +18,7 @@ extern "C" {
 }
 
 #include "graspeval/socp/solver.hpp"
-#include "socp_grasp_problems.hpp"
+#include "socp/socp_grasp_problems.hpp"
 
 namespace {
 
@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
                         {"16 point contacts", 16, false}};
   std::printf("%-34s %22s %22s %8s\n", "problem", "ECOS (us, iterations)", "graspeval", "ratio");
   for (const Size& s : sizes) {
-    const Problem p = graspeval::bench::RequiredForceProblem(s.contacts, s.soft);
+    const Problem p = graspeval::socp::test::RequiredForceProblem(s.contacts, s.soft);
     const Timing e = TimeEcos(p, runs), g = TimeGraspeval(p, runs);
     std::printf("%-34s %14.1f us %4d%s %14.1f us %4d%s %7.2fx   objectives %.9f / %.9f\n", s.name,
                 1e6 * e.median_s, e.iterations, e.solved ? " " : "!", 1e6 * g.median_s,
@@ -117,7 +117,7 @@ int main(int argc, char** argv) {
   }
   for (const Size& s : sizes) {
     const std::vector<Problem> family =
-        graspeval::bench::RequiredForceFamily(s.contacts, s.soft, 32);
+        graspeval::socp::test::RequiredForceFamily(s.contacts, s.soft, 32);
     double te = 0.0, tg = 0.0, ie = 0.0, ig = 0.0;
     int unsolved_e = 0, unsolved_g = 0;
     for (const Problem& p : family) {

@@ -1,7 +1,6 @@
 // Known-answer, property and infeasibility tests of graspeval::socp::Solver.
 #include <gtest/gtest.h>
 
-#include <Eigen/Geometry>
 #include <Eigen/LU>
 
 #include <cmath>
@@ -10,6 +9,7 @@
 
 #include "graspeval/socp/solver.hpp"
 #include "socp/internal.hpp"
+#include "socp/socp_grasp_problems.hpp"
 #include "socp/socp_test_util.hpp"
 
 namespace graspeval::socp {
@@ -517,70 +517,17 @@ TEST(KnownAnswer, LoboGraspExample) {
   EXPECT_NEAR(r.x[15], 0.4910889644, 1e-8);
 }
 
-// Required force of four soft fingers (min s s.t. G beta = -w, f_n <= s,
-// friction cones, |tau_n| <= gamma f_n with gamma = 1 cm): contacts on a 3 cm
-// sphere turned by a random rotation, random wrench. The torsion bounds make
-// the feasible set thin, and iterates that lose centrality there take short
-// steps for several iterations.
-Problem ThinSoftFingerProblem(std::mt19937& rng, int contacts = 4) {
-  std::normal_distribution<double> nd;
-  Eigen::Quaterniond q(nd(rng), nd(rng), nd(rng), nd(rng));
-  q.normalize();
-  const Eigen::Matrix3d rot = q.toRotationMatrix();
-  const int k = 4, n = k * contacts + 1;
-  const double mu = 0.5, gamma = 0.01, radius = 0.03;
-  const double golden = std::acos(-1.0) * (3.0 - std::sqrt(5.0));
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(6, n), g = Eigen::MatrixXd::Zero(6 * contacts, n);
-  for (int i = 0; i < contacts; ++i) {
-    // Two contacts are antipodal (a pinch); more lie on a golden spiral.
-    const double zc = 1.0 - (i + 0.5) * 2.0 / contacts, rc = std::sqrt(1.0 - zc * zc);
-    const Eigen::Vector3d pt =
-        contacts == 2 ? Eigen::Vector3d(rot.col(0) * (i == 0 ? radius : -radius))
-                      : Eigen::Vector3d(rot * Eigen::Vector3d(radius * rc * std::cos(golden * i),
-                                                              radius * rc * std::sin(golden * i), radius * zc));
-    const Eigen::Vector3d nrm = -pt.normalized();
-    const Eigen::Vector3d t = nrm.unitOrthogonal(), o = nrm.cross(t);
-    Eigen::Matrix3d r;
-    r << t, o, nrm;
-    Eigen::Matrix3d hat;
-    hat << 0, -pt.z(), pt.y(), pt.z(), 0, -pt.x(), -pt.y(), pt.x(), 0;
-    a.block(0, k * i, 3, 3) = r;
-    a.block(3, k * i, 3, 3) = hat * r;
-    a.block(3, k * i + 3, 3, 1) = nrm;
-    const int fn = k * i + 2;
-    g(i, fn) = 1.0;  // s - f_n >= 0
-    g(i, n - 1) = -1.0;
-    g(contacts + 2 * i, fn) = -gamma;  // gamma f_n -+ tau_n >= 0
-    g(contacts + 2 * i, fn + 1) = 1.0;
-    g(contacts + 2 * i + 1, fn) = -gamma;
-    g(contacts + 2 * i + 1, fn + 1) = -1.0;
-    g(3 * contacts + 3 * i, fn) = -mu;  // (mu f_n, f_t, f_o) in Q3
-    g(3 * contacts + 3 * i + 1, k * i) = -1.0;
-    g(3 * contacts + 3 * i + 2, k * i + 1) = -1.0;
-  }
-  Eigen::Vector3d down(nd(rng), nd(rng), nd(rng));
-  down.normalize();
-  Problem pr;
-  pr.c = Eigen::VectorXd::Unit(n, n - 1);
-  pr.A = a.sparseView();
-  pr.b = Eigen::VectorXd::Zero(6);
-  pr.b.head<3>() = -4.905 * down;
-  pr.b.tail<3>() = -0.01 * Eigen::Vector3d(nd(rng), nd(rng), nd(rng));
-  pr.G = g.sparseView();
-  pr.h = Eigen::VectorXd::Zero(g.rows());
-  pr.cones.nonneg = 3 * contacts;
-  pr.cones.soc.assign(contacts, 3);
-  return pr;
-}
-
-// Solves kFamily problems of the family (fixed seed), each to 1e-8 on the
-// original data, and returns the mean iteration count.
+// Solves the first kFamily problems of the required-force family of soft
+// fingers (socp_grasp_problems.hpp: contacts on a 3 cm sphere, turned by random
+// rotations, random wrenches, |tau_n| <= 0.01 m f_n, fixed seed; the
+// benchmarks' family), each to 1e-8 on the original data, and returns the mean
+// iteration count.
 double FamilyMeanIterations(int contacts) {
   constexpr int kFamily = 60;
-  std::mt19937 rng(7);
+  const std::vector<Problem> family = test::RequiredForceFamily(contacts, /*soft=*/true, kFamily);
   int total = 0;
   for (int i = 0; i < kFamily; ++i) {
-    const Problem pr = ThinSoftFingerProblem(rng, contacts);
+    const Problem& pr = family[i];
     const Result r = Solve(pr);
     EXPECT_EQ(r.status, Status::kSolved) << "problem " << i;
     const auto res = Check(pr, r.x, r.y, r.z, r.s);
@@ -595,7 +542,7 @@ double FamilyMeanIterations(int contacts) {
 // Iteration budgets that the centrality and terminal-step rules make. They
 // are upper bounds: a change that needs more iterations fails here.
 // Four fingers: holding the second-order term of the combined step in the
-// centrality box cut the mean over these 60 problems from 10.53 to 9.50; the
+// centrality box cut the mean over these 60 problems from 10.53 to 9.52; the
 // budget, 10.0, leaves half an iteration either way.
 TEST(Convergence, ThinSoftFingerFamilyWithinIterationBudget) {
   EXPECT_LE(FamilyMeanIterations(4), 10.0);

@@ -1,6 +1,6 @@
-// Grasp-sized required-force SOCPs for the solver benchmarks (graspeval_bench
-// and the optional ECOS comparison, graspeval_bench_ecos), so that both time
-// identical problems.
+// Grasp-sized required-force SOCPs, shared by the solver tests (iteration
+// budgets), graspeval_bench and the optional ECOS comparison
+// graspeval_bench_ecos, so that all of them use identical problems.
 //
 // Required force: min s s.t. G beta = -w, f_n,i <= s, friction cones.
 //   soft finger: beta_i = (f_t, f_o, f_n, tau_n), (mu f_n, f_t, f_o) in Q3 and
@@ -17,9 +17,7 @@
 
 #include "graspeval/socp/solver.hpp"
 
-namespace graspeval::bench {
-
-using socp::Problem;
+namespace graspeval::socp::test {
 
 inline Eigen::Matrix3d Hat(const Eigen::Vector3d& p) {
   Eigen::Matrix3d h;
@@ -129,4 +127,4 @@ inline std::vector<Problem> RequiredForceFamily(int contacts, bool soft, int cou
   return out;
 }
 
-}  // namespace graspeval::bench
+}  // namespace graspeval::socp::test
