@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "util/printable.hpp"
+
 namespace graspeval::perception::internal {
 
 /// Largest file a reader accepts, bytes.
@@ -20,11 +22,12 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes);
 [[noreturn]] inline void Fail(const std::string& path, long line, const std::string& what) {
   std::string msg = path;
   if (line > 0) msg += ":" + std::to_string(line);
-  throw std::invalid_argument(msg + ": " + what);
+  throw std::invalid_argument(msg + ": " + ::graspeval::internal::Printable(what));
 }
 
 [[noreturn]] inline void FailField(const std::string& path, const std::string& field, const std::string& what) {
-  throw std::invalid_argument(path + ": field '" + field + "': " + what);
+  throw std::invalid_argument(path + ": field '" + field +
+                              "': " + ::graspeval::internal::Printable(what));
 }
 
 /// Lower-case extension including the dot ("" when none).

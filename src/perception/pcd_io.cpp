@@ -12,6 +12,7 @@
 #include "graspeval/perception/io.hpp"
 #include "perception/file_util.hpp"
 #include "perception/text_util.hpp"
+#include "util/printable.hpp"
 
 namespace graspeval::perception {
 
@@ -90,7 +91,9 @@ long ParseHeaderInt(const std::string& path, long line, const std::string& field
   const char* b = tok.data();
   const char* e = b + tok.size();
   auto [ptr, ec] = std::from_chars(b, e, v);
-  if (ec != std::errc() || ptr != e) Fail(path, line, "field '" + field + "': not an integer: '" + tok + "'");
+  if (ec != std::errc() || ptr != e)
+    Fail(path, line,
+         "field '" + field + "': not an integer: " + ::graspeval::internal::Quoted(tok));
   if (v < lo || v > hi) {
     Fail(path, line, "field '" + field + "': value " + tok + " out of range [" + std::to_string(lo) + ", " +
                          std::to_string(hi) + "]");
@@ -142,7 +145,8 @@ Cloud ReadPcd(const std::string& path) {
       types.clear();
       for (const auto& a : args) {
         if (a.size() != 1 || (a[0] != 'F' && a[0] != 'I' && a[0] != 'U'))
-          Fail(path, line_no, "field 'TYPE': must be F, I or U, got '" + a + "'");
+          Fail(path, line_no,
+               "field 'TYPE': must be F, I or U, got " + ::graspeval::internal::Quoted(a));
         types.push_back(a[0]);
       }
     } else if (key == "COUNT") {
@@ -162,7 +166,8 @@ Cloud ReadPcd(const std::string& path) {
       Eigen::Vector3d t;
       for (int i = 0; i < 3; ++i) {
         if (!internal::ParseDouble(args[i], &t[i]) || !std::isfinite(t[i]))
-          Fail(path, line_no, "field 'VIEWPOINT': not a number: '" + args[i] + "'");
+          Fail(path, line_no,
+               "field 'VIEWPOINT': not a number: " + ::graspeval::internal::Quoted(args[i]));
       }
       viewpoint = t;
     } else if (key == "DATA") {
@@ -171,7 +176,9 @@ Cloud ReadPcd(const std::string& path) {
       data_line = line_no;
       break;
     } else {
-      Fail(path, line_no, "unknown header line '" + tokens[0] + "' (not a PCD file?)");
+      Fail(
+          path, line_no,
+          "unknown header line " + ::graspeval::internal::Quoted(tokens[0]) + " (not a PCD file?)");
     }
   }
   if (data_kind.empty()) Fail(path, 0, "no DATA line: not a PCD file or truncated header");
@@ -228,7 +235,8 @@ Cloud ReadPcd(const std::string& path) {
     if (n * point_bytes > std::uint64_t(sz[0]) * 300 + 64)
       FailField(path, "POINTS", "uncompressed size cannot come from " + std::to_string(sz[0]) + " compressed bytes");
   } else {
-    Fail(path, data_line, "field 'DATA': unsupported encoding '" + data_kind + "'");
+    Fail(path, data_line,
+         "field 'DATA': unsupported encoding " + ::graspeval::internal::Quoted(data_kind));
   }
 
   Cloud cloud;
@@ -277,7 +285,9 @@ Cloud ReadPcd(const std::string& path) {
         while (c < e && *c != ' ' && *c != '\t' && *c != '\r') ++c;
         if (w < wants.size() && wants[w].token == tok) {
           double v;
-          if (!internal::ParseDouble(t0, c, &v)) Fail(path, ln, "not a number: '" + std::string(t0, c) + "'");
+          if (!internal::ParseDouble(t0, c, &v))
+            Fail(path, ln,
+                 "not a number: " + ::graspeval::internal::Quoted(std::string_view(t0, c - t0)));
           while (w < wants.size() && wants[w].token == tok) {
             const Want& wt = wants[w];
             if (wt.target == 0) cloud.points(wt.row, Eigen::Index(i)) = v;

@@ -11,6 +11,7 @@
 #include "perception/file_util.hpp"
 #include "perception/mesh_util.hpp"
 #include "perception/text_util.hpp"
+#include "util/printable.hpp"
 
 namespace graspeval::perception {
 
@@ -110,13 +111,14 @@ PlyData ReadPly(const std::string& path) {
       if (tok[1] == "ascii") format = PlyFormat::kAscii;
       else if (tok[1] == "binary_little_endian") format = PlyFormat::kLittle;
       else if (tok[1] == "binary_big_endian") format = PlyFormat::kBig;
-      else Fail(path, line_no, "unsupported format '" + tok[1] + "'");
+      else
+        Fail(path, line_no, "unsupported format " + ::graspeval::internal::Quoted(tok[1]));
       have_format = true;
     } else if (tok[0] == "element") {
       if (tok.size() != 3) Fail(path, line_no, "element needs a name and a count");
       double c;
       if (!ParseDouble(tok[2], &c) || c < 0 || c != std::floor(c) || c > 4e9)
-        Fail(path, line_no, "bad element count '" + tok[2] + "'");
+        Fail(path, line_no, "bad element count " + ::graspeval::internal::Quoted(tok[2]));
       elements.push_back(PlyElement{tok[1], std::uint64_t(c), {}});
     } else if (tok[0] == "property") {
       if (elements.empty()) Fail(path, line_no, "property before any element");
@@ -127,14 +129,15 @@ PlyData ReadPly(const std::string& path) {
           Fail(path, line_no, "bad list property types");
         p.name = tok[4];
       } else if (tok.size() == 3) {
-        if (!ParsePlyType(tok[1], &p.type_size, &p.kind)) Fail(path, line_no, "unknown property type '" + tok[1] + "'");
+        if (!ParsePlyType(tok[1], &p.type_size, &p.kind))
+          Fail(path, line_no, "unknown property type " + ::graspeval::internal::Quoted(tok[1]));
         p.name = tok[2];
       } else {
         Fail(path, line_no, "malformed property line");
       }
       elements.back().properties.push_back(p);
     } else {
-      Fail(path, line_no, "unknown header keyword '" + tok[0] + "'");
+      Fail(path, line_no, "unknown header keyword " + ::graspeval::internal::Quoted(tok[0]));
     }
   }
   if (!have_format) Fail(path, line_no, "no format line");
@@ -192,7 +195,8 @@ PlyData ReadPly(const std::string& path) {
         if (format != PlyFormat::kAscii) return cursor.Read(size, kind);
         if (t >= tok.size()) Fail(path, this_line, "too few values for element '" + e.name + "'");
         double v;
-        if (!ParseDouble(tok[t], &v)) Fail(path, this_line, "not a number: '" + tok[t] + "'");
+        if (!ParseDouble(tok[t], &v))
+          Fail(path, this_line, "not a number: " + ::graspeval::internal::Quoted(tok[t]));
         ++t;
         return v;
       };

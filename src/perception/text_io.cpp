@@ -11,6 +11,7 @@
 #include "perception/file_util.hpp"
 #include "perception/mesh_util.hpp"
 #include "perception/text_util.hpp"
+#include "util/printable.hpp"
 
 namespace graspeval::perception {
 
@@ -64,7 +65,9 @@ Mesh ReadObj(const std::string& path) {
       Eigen::Vector3d p;
       int count = ForEachToken(rest, e, " \t\r", [&](int i, const char* t0, const char* t1) {
         double x;
-        if (!internal::ParseDouble(t0, t1, &x)) Fail(path, ln, "not a number: '" + std::string(t0, t1) + "'");
+        if (!internal::ParseDouble(t0, t1, &x))
+          Fail(path, ln,
+               "not a number: " + ::graspeval::internal::Quoted(std::string_view(t0, t1 - t0)));
         if (i < 3) p[i] = x;
       });
       if (count < 3) Fail(path, ln, "vertex needs 3 coordinates");
@@ -76,7 +79,9 @@ Mesh ReadObj(const std::string& path) {
         const char* end = slash ? slash : t1;
         long idx = 0;
         auto [ptr, ec] = std::from_chars(t0, end, idx);
-        if (ec != std::errc() || ptr != end || idx == 0) Fail(path, ln, "bad face index '" + std::string(t0, t1) + "'");
+        if (ec != std::errc() || ptr != end || idx == 0)
+          Fail(path, ln,
+               "bad face index " + ::graspeval::internal::Quoted(std::string_view(t0, t1 - t0)));
         const long n = long(v.size());
         const long k = idx > 0 ? idx - 1 : n + idx;
         if (k < 0 || k >= n) Fail(path, ln, "face index " + std::to_string(idx) + " out of range (" + std::to_string(n) + " vertices so far)");
@@ -156,7 +161,8 @@ Mesh ReadStl(const std::string& path) {
     int n = ForEachToken(b, e, " \t\r", [&](int i, const char* t0, const char* t1) {
       if (i == 0) kw.assign(t0, t1);
       else if (kw == "vertex" && i <= 3 && !internal::ParseDouble(t0, t1, &xyz[i - 1]))
-        Fail(path, ln, "not a number: '" + std::string(t0, t1) + "'");
+        Fail(path, ln,
+             "not a number: " + ::graspeval::internal::Quoted(std::string_view(t0, t1 - t0)));
     });
     if (kw == "outer") { in_loop = 0; facet_line = ln; }
     else if (kw == "vertex") {
@@ -184,7 +190,9 @@ Cloud ReadXyz(const std::string& path) {
     const std::size_t before = values.size();
     const int n = ForEachToken(b, e, " \t\r,;", [&](int, const char* t0, const char* t1) {
       double v;
-      if (!internal::ParseDouble(t0, t1, &v)) Fail(path, ln, "not a number: '" + std::string(t0, t1) + "'");
+      if (!internal::ParseDouble(t0, t1, &v))
+        Fail(path, ln,
+             "not a number: " + ::graspeval::internal::Quoted(std::string_view(t0, t1 - t0)));
       values.push_back(v);
     });
     if (n == 0) return;

@@ -11,6 +11,8 @@
 #include <string_view>
 #include <vector>
 
+#include "util/printable.hpp"
+
 namespace graspeval::socp {
 
 namespace {
@@ -47,7 +49,8 @@ class Reader {
   }
 
   [[noreturn]] void Fail(long line, const std::string& what) const {
-    throw std::invalid_argument(name_ + ":" + std::to_string(line) + ": " + what);
+    throw std::invalid_argument(name_ + ":" + std::to_string(line) + ": " +
+                                ::graspeval::internal::Printable(what));
   }
 
   bool AtEnd() const { return next_ >= lines_.size(); }
@@ -70,8 +73,9 @@ class Reader {
       while (!t.empty() && (t.front() == ' ' || t.front() == '\t')) t.remove_prefix(1);
     }
     if (out.size() != count)
-      Fail(line.number, std::string(context) + ": expected " + std::to_string(count) + " fields, got " +
-                            std::to_string(out.size()) + " ('" + std::string(line.text) + "')");
+      Fail(line.number, std::string(context) + ": expected " + std::to_string(count) +
+                            " fields, got " + std::to_string(out.size()) + " (" +
+                            ::graspeval::internal::Quoted(line.text, 80) + ")");
     return out;
   }
 
@@ -81,10 +85,11 @@ class Reader {
     errno = 0;
     const long long v = std::strtoll(s.c_str(), &end, 10);
     if (s.empty() || *end != '\0' || errno == ERANGE)
-      Fail(line, std::string(context) + ": '" + s + "' is not an integer");
+      Fail(line,
+           std::string(context) + ": " + ::graspeval::internal::Quoted(s) + " is not an integer");
     if (v < lo || v > hi)
-      Fail(line, std::string(context) + ": " + s + " is out of range [" + std::to_string(lo) + ", " +
-                     std::to_string(hi) + "]");
+      Fail(line, std::string(context) + ": " + ::graspeval::internal::Printable(s, 40) +
+                     " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
     return static_cast<long>(v);
   }
 
@@ -103,8 +108,11 @@ class Reader {
     const std::string s(tok);
     char* end = nullptr;
     const double v = std::strtod(s.c_str(), &end);
-    if (s.empty() || *end != '\0') Fail(line, std::string(context) + ": '" + s + "' is not a number");
-    if (!std::isfinite(v)) Fail(line, std::string(context) + ": '" + s + "' is not finite");
+    if (s.empty() || *end != '\0')
+      Fail(line,
+           std::string(context) + ": " + ::graspeval::internal::Quoted(s) + " is not a number");
+    if (!std::isfinite(v))
+      Fail(line, std::string(context) + ": " + ::graspeval::internal::Quoted(s) + " is not finite");
     return v;
   }
 
@@ -123,7 +131,8 @@ ConeKind ParseConeKind(const Reader& r, std::string_view tok, long line) {
   if (tok == "L=") return ConeKind::kZero;
   if (tok == "Q") return ConeKind::kQuad;
   if (tok == "QR") return ConeKind::kRotated;
-  r.Fail(line, "unsupported cone '" + std::string(tok) + "' (supported: F, L+, L-, L=, Q, QR)");
+  r.Fail(line, "unsupported cone " + ::graspeval::internal::Quoted(tok) +
+                   " (supported: F, L+, L-, L=, Q, QR)");
 }
 
 // Reads "count k" then k cone lines; the sizes must add up to count.
@@ -176,7 +185,9 @@ CbfModel ParseCbf(const std::string& text, const std::string& name) {
   while (!r.AtEnd()) {
     const Line& kw = r.Next("keyword");
     const std::string_view key = kw.text;
-    if (!have_ver && key != "VER") r.Fail(kw.number, "expected VER as the first keyword, got '" + std::string(key) + "'");
+    if (!have_ver && key != "VER")
+      r.Fail(kw.number,
+             "expected VER as the first keyword, got " + ::graspeval::internal::Quoted(key));
     if (key == "VER") {
       const Line& l = r.Next("VER");
       auto t = r.Tokens(l, 1, "VER");
@@ -187,7 +198,9 @@ CbfModel ParseCbf(const std::string& text, const std::string& name) {
       auto t = r.Tokens(l, 1, "OBJSENSE");
       if (t[0] == "MIN") maximize = false;
       else if (t[0] == "MAX") maximize = true;
-      else r.Fail(l.number, "OBJSENSE: expected MIN or MAX, got '" + std::string(t[0]) + "'");
+      else
+        r.Fail(l.number,
+               "OBJSENSE: expected MIN or MAX, got " + ::graspeval::internal::Quoted(t[0]));
     } else if (key == "VAR") {
       if (have_var) r.Fail(kw.number, "VAR given twice");
       var_cones = ReadConeList(r, "VAR", max_dim, &n);
@@ -236,10 +249,11 @@ CbfModel ParseCbf(const std::string& text, const std::string& name) {
     } else if (key == "INT" || key == "PSDVAR" || key == "PSDCON" || key == "OBJFCOORD" || key == "FCOORD" ||
                key == "HCOORD" || key == "DCOORD" || key == "POWCONES" || key == "POW*CONES" ||
                key == "EXP" || key == "POW" || key == "CHANGE") {
-      r.Fail(kw.number, "unsupported keyword '" + std::string(key) + "' (integer, semidefinite and "
-                        "power/exponential parts are not supported)");
+      r.Fail(kw.number, "unsupported keyword " + ::graspeval::internal::Quoted(key) +
+                            " (integer, semidefinite and "
+                            "power/exponential parts are not supported)");
     } else {
-      r.Fail(kw.number, "unknown keyword '" + std::string(key) + "'");
+      r.Fail(kw.number, "unknown keyword " + ::graspeval::internal::Quoted(key));
     }
   }
   if (!have_ver) r.Fail(1, "empty file (no VER)");

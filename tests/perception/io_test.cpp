@@ -10,6 +10,7 @@
 #include "graspeval/perception/perception.hpp"
 #include "perception/shapes.hpp"
 #include "test_util.hpp"
+#include "util/printable.hpp"
 
 namespace graspeval::perception {
 namespace {
@@ -269,6 +270,54 @@ TEST(BadInput, PcdTruncatedGarbageAndAbsurd) {
   WriteFile(p, garbage);
   EXPECT_NE(ErrorOf([&] { ReadPcd(p); }), "");
   EXPECT_NE(ErrorOf([&] { ReadPcd(TmpPath("does_not_exist.pcd")); }).find("cannot open"), std::string::npos);
+}
+
+TEST(Printable, KeepsUtf8EscapesTheRestAndCuts) {
+  using graspeval::internal::Printable;
+  using graspeval::internal::Quoted;
+  EXPECT_EQ(Printable("plain ascii, 1.5e-3"), "plain ascii, 1.5e-3");
+  const std::string utf8 =
+      "caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x99\x82";  // two-, three-, four-byte forms
+  EXPECT_EQ(Printable(utf8), utf8);
+  EXPECT_EQ(Printable("a\nb\x01\x7f"), "a\\x0Ab\\x01\\x7F");
+  EXPECT_EQ(Printable("caf\xe9"), "caf\\xE9");                       // Latin-1
+  EXPECT_EQ(Printable("\xc1\x81"), "\\xC1\\x81");                    // overlong two-byte form
+  EXPECT_EQ(Printable("\xe0\x80\x80"), "\\xE0\\x80\\x80");           // overlong three-byte form
+  EXPECT_EQ(Printable("\xed\xa0\x80"), "\\xED\\xA0\\x80");           // UTF-16 surrogate
+  EXPECT_EQ(Printable("\xf4\x90\x80\x80"), "\\xF4\\x90\\x80\\x80");  // beyond U+10FFFF
+  EXPECT_EQ(Printable("\xc2\x85"), "\\xC2\\x85");                    // C1 control
+  EXPECT_EQ(Printable("ab\xc3"), "ab\\xC3");                         // cut inside a sequence
+  EXPECT_EQ(Printable(std::string(50, 'a'), 10), std::string(10, 'a') + "...");
+  EXPECT_EQ(Quoted("tok"), "'tok'");
+}
+
+// Whatever a file holds, the message quoting it is one bounded line of
+// printable UTF-8 (so that it can go into a batch's JSON summary).
+TEST(BadInput, MessagesQuotingBinaryDataStayPrintable) {
+  std::mt19937 rng(5);
+  std::string binary(100000, 'x');
+  for (char& ch : binary) {
+    const int v = int(rng() % 200);
+    ch = char(v < 8 ? v + 1 : 0x80 + (v - 8) % 128);  // no whitespace: one token of 100 kB
+  }
+  const std::string pcd = TmpPath("binary_line.pcd"), ply = TmpPath("binary_line.ply"),
+                    xyz = TmpPath("binary_line.xyz");
+  WriteFile(pcd, binary + "\n");
+  WriteFile(ply,
+            "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+            "property float z\nend_header\n1 2 " +
+                binary + "\n");
+  WriteFile(xyz, "1 2 3\n4 " + binary + " 6\n");
+  const std::pair<std::string, std::string> cases[] = {
+      {ErrorOf([&] { ReadPcd(pcd); }), pcd + ":1:"},
+      {ErrorOf([&] { ReadPlyCloud(ply); }), ply + ":8:"},
+      {ErrorOf([&] { ReadCloud(xyz); }), xyz + ":2:"}};
+  for (const auto& [e, where] : cases) {
+    EXPECT_NE(e.find(where), std::string::npos) << e;
+    EXPECT_EQ(graspeval::internal::Printable(e, e.size() + 1), e) << "not printable: " << e;
+    EXPECT_LT(e.size(), where.size() + 200) << e;
+  }
+  EXPECT_NE(cases[0].first.find("not a PCD file"), std::string::npos) << cases[0].first;
 }
 
 TEST(BadInput, PcdCorruptCompressedData) {

@@ -3,8 +3,10 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <sstream>
 
 #include "test_util.hpp"
+#include "util/printable.hpp"
 
 namespace graspeval::test {
 namespace {
@@ -146,6 +148,36 @@ TEST(CliRank, BatchReportsTheBadItemAndProcessesTheRest) {
   EXPECT_TRUE(FileExists(s["items"][0]["output"].get<std::string>()));
   EXPECT_TRUE(FileExists(s["items"][2]["output"].get<std::string>()));
   EXPECT_GT(s["items"][2]["scored"].get<int>(), 0);
+}
+
+// A binary file and a file name that is not UTF-8 (Latin-1 "caf\xe9") are
+// items with an error status; the summary is still written, as valid JSON.
+TEST(CliRank, BatchSurvivesBinaryItemsAndNonUtf8Names) {
+  const std::string dir = TmpPath("batch_binary_out");
+  const std::string manifest = TmpPath("batch_binary.txt");
+  std::string binary(3000, 'x');
+  for (size_t i = 0; i < binary.size(); ++i) binary[i] = char(0x80 + (i * 53) % 128);
+  const std::string bin_pcd = TmpPath("binary_item.pcd"), latin1 = TmpPath("caf\xe9.pcd");
+  WriteFile(bin_pcd, binary + "\n");
+  WriteFile(latin1, "not a cloud\n");
+  WriteFile(manifest, bin_pcd + "\n" + latin1 + "\nscene box_on_table\n");
+  const RunResult r =
+      RunCli("rank --batch " + manifest + " --gripper franka_panda --num-samples 60 -o " + dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = ReadJson(dir + "/summary.json");
+  ASSERT_EQ(s["items"].size(), 3u);
+  const std::string e0 = s["items"][0]["status"].get<std::string>();
+  EXPECT_EQ(e0.rfind("error: " + bin_pcd + ":1:", 0), 0u) << e0;
+  EXPECT_LT(e0.size(), 300u) << e0;
+  EXPECT_EQ(s["items"][1]["status"].get<std::string>().rfind("error: ", 0), 0u);
+  EXPECT_NE(s["items"][1]["input"].get<std::string>().find("caf\xef\xbf\xbd.pcd"),
+            std::string::npos)
+      << "the Latin-1 byte becomes U+FFFD";
+  EXPECT_EQ(s["items"][2]["status"], "ok");
+  std::stringstream lines(r.out);
+  for (std::string line; std::getline(lines, line);)
+    EXPECT_EQ(graspeval::internal::Printable(line, line.size() + 1), line)
+        << "stdout line not printable";
 }
 
 TEST(CliRank, WritesPictures) {

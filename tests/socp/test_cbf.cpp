@@ -8,6 +8,7 @@
 #include "graspeval/socp/cbf.hpp"
 #include "graspeval/socp/solver.hpp"
 #include "socp/socp_test_util.hpp"
+#include "util/printable.hpp"
 
 namespace graspeval::socp {
 namespace {
@@ -124,6 +125,22 @@ TEST(Cbf, RejectsMalformedInput) {
   // Absurd sizes are refused before anything is allocated for them.
   EXPECT_NE(ErrorOf("VER\n3\nVAR\n1000000000000 1\nF 1000000000000\n").find("out of range"), std::string::npos);
   EXPECT_NE(ErrorOf("VER\n3\nVAR\n2 1\nF 2\nOBJACOORD\n999999999\n0 1\n").find("end of file"), std::string::npos);
+}
+
+// A binary file given as CBF: the message quotes a printable, bounded excerpt.
+TEST(Cbf, MessagesQuotingBinaryDataStayPrintable) {
+  std::string binary(50000, 'x');
+  for (size_t i = 0; i < binary.size(); ++i) binary[i] = char(0x80 + (i * 37) % 128);
+  for (const std::string& text :
+       {binary + "\n", "VER\n3\n" + binary + "\n", "VER\n3\nVAR\n2 " + binary + "\n"}) {
+    const std::string e = ErrorOf(text);
+    EXPECT_NE(e.find("in.cbf:"), std::string::npos) << e;
+    EXPECT_EQ(graspeval::internal::Printable(e, e.size() + 1), e) << "not printable: " << e;
+    EXPECT_LT(e.size(), 200u) << e;
+  }
+  // Valid UTF-8 is quoted as it is.
+  EXPECT_NE(ErrorOf("VER\n3\nOBJSENSE\nMAXIM\xc3\x89\n").find("'MAXIM\xc3\x89'"),
+            std::string::npos);
 }
 
 TEST(Cbf, ReadsDimacsHeader) {

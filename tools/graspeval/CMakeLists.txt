@@ -9,7 +9,8 @@ add_library(graspeval_cli_lib STATIC
   cmd_rank.cpp
   gripper_json.cpp
   pipeline_io.cpp)
-target_include_directories(graspeval_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(graspeval_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+  PRIVATE ${PROJECT_SOURCE_DIR}/src)  # src/util (header-only helpers)
 target_link_libraries(graspeval_cli_lib
   PUBLIC graspeval::graspeval CLI11::CLI11 nlohmann_json::nlohmann_json
   PRIVATE graspeval_warnings)
@@ -18,3 +19,4 @@ add_executable(graspeval_cli main.cpp)
 set_target_properties(graspeval_cli PROPERTIES OUTPUT_NAME graspeval
   INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 target_link_libraries(graspeval_cli PRIVATE graspeval_cli_lib graspeval_warnings)
+target_include_directories(graspeval_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -8,7 +8,9 @@
 #include <memory>
 
 #include "cli.hpp"
+#include "json_dump.hpp"
 #include "pipeline_io.hpp"
+#include "util/printable.hpp"
 
 namespace graspeval::cli {
 namespace {
@@ -66,7 +68,7 @@ int RunBatch(const RankFlags& f) {
         row.best = o.best_score;
         row.seconds = o.wall_s;
       } catch (const std::exception& e) {
-        row.status = std::string("error: ") + e.what();
+        row.status = "error: " + graspeval::internal::Printable(e.what(), 1000);
         row.output.clear();
       }
     }
@@ -80,13 +82,15 @@ int RunBatch(const RankFlags& f) {
   for (size_t i = 0; i < rows.size(); ++i) {
     const Row& r = rows[i];
     failed += r.status != "ok";
-    std::string in = r.input.size() > 56 ? "..." + r.input.substr(r.input.size() - 53) : r.input;
+    const std::string in = graspeval::internal::Printable(
+        r.input.size() > 56 ? "..." + r.input.substr(r.input.size() - 53) : r.input);
     std::printf("%-4zu %-56s %10d %7d %7d %6.3f %8.2f  %s\n", i + 1, in.c_str(), r.candidates, r.scored, r.holding, r.best,
                 r.seconds, r.status.c_str());
     summary.push_back({{"item", i + 1}, {"input", r.input}, {"status", r.status}, {"output", r.output},
                        {"candidates", r.candidates}, {"scored", r.scored}, {"holding", r.holding}, {"best_score", r.best}, {"time_s", r.seconds}});
   }
-  WriteFileAtomic(f.common.output + "/summary.json", nlohmann::json{{"items", summary}}.dump(1) + "\n");
+  WriteFileAtomic(f.common.output + "/summary.json",
+                  DumpJson(nlohmann::json{{"items", summary}}, 1) + "\n");
   std::printf("%zu item(s), %d failed; results in %s (summary.json)\n", rows.size(), failed, f.common.output.c_str());
   return kExitOk;
 }

@@ -20,6 +20,7 @@
 
 #include "cli.hpp"
 #include "graspeval/mechanics/metrics.hpp"
+#include "json_dump.hpp"
 #include "json_util.hpp"
 
 namespace graspeval::cli {
@@ -267,7 +268,7 @@ Runner AddScoreCommand(CLI::App& root) {
       throw InputError(Where(*file) + ": " + e.what());
     }
     if (*as_json) {
-      std::cout << ToJson(scores).dump(2) << "\n";
+      std::cout << DumpJson(ToJson(scores), 2) << "\n";
     } else {
       PrintTable(in, scores, std::cout);
     }

@@ -14,6 +14,7 @@
 #include "cli.hpp"
 #include "graspeval/socp/cbf.hpp"
 #include "graspeval/socp/solver.hpp"
+#include "json_dump.hpp"
 
 namespace graspeval::cli {
 
@@ -120,7 +121,7 @@ int RunSolve(const SocpOptions& opt) {
       std::vector<double> x(result.x.data(), result.x.data() + result.x.size());
       j["x"] = x;
     }
-    std::cout << j.dump() << "\n";
+    std::cout << DumpJson(j) << "\n";
   } else {
     std::printf("%s: %s after %d iterations\n", opt.file.c_str(), std::string(socp::ToString(result.status)).c_str(),
                 result.iterations);

@@ -7,6 +7,7 @@
 
 #include "cli.hpp"
 #include "graspeval/version.hpp"
+#include "util/printable.hpp"
 
 int main(int argc, char** argv) {
   using namespace graspeval::cli;
@@ -52,16 +53,17 @@ int main(int argc, char** argv) {
     std::cerr << "graspeval: a subcommand is required; see --help\n";
     return kExitBadInput;
   } catch (const InputError& e) {
-    std::cerr << "graspeval: " << e.what() << "\n";
+    std::cerr << "graspeval: " << graspeval::internal::Printable(e.what(), 1000) << "\n";
     return kExitBadInput;
   } catch (const std::invalid_argument& e) {
-    std::cerr << "graspeval: " << e.what() << "\n";
+    std::cerr << "graspeval: " << graspeval::internal::Printable(e.what(), 1000) << "\n";
     return kExitBadInput;
   } catch (const std::bad_alloc&) {
     std::cerr << "graspeval: out of memory\n";
     return kExitInternal;
   } catch (const std::exception& e) {
-    std::cerr << "graspeval: internal error: " << e.what() << "\n";
+    std::cerr << "graspeval: internal error: " << graspeval::internal::Printable(e.what(), 1000)
+              << "\n";
     return kExitInternal;
   }
 }

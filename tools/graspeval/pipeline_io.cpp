@@ -13,11 +13,12 @@
 #include "graspeval/perception/depth.hpp"
 #include "graspeval/perception/io.hpp"
 #include "graspeval/perception/normals.hpp"
-#include "graspeval/pipeline/contour_normals.hpp"
 #include "graspeval/perception/preprocess.hpp"
 #include "graspeval/perception/sampling.hpp"
+#include "graspeval/pipeline/contour_normals.hpp"
 #include "graspeval/pipeline/scenes.hpp"
 #include "gripper_json.hpp"
+#include "json_dump.hpp"
 
 namespace graspeval::cli {
 namespace {
@@ -539,7 +540,7 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
   info.seed = flags.seed;
   info.normals_s = scene.normals_s;
   const auto t_write = Clock::now();
-  WriteFileAtomic(output, ResultJson(out.result, info).dump(1) + "\n");
+  WriteFileAtomic(output, DumpJson(ResultJson(out.result, info), 1) + "\n");
   const int draw = flags.top_k > 0 ? std::min(flags.top_k, 5) : 5;   // more would hide the object
   try {
     if (!flags.ply.empty()) pipeline::WriteGraspsPly(flags.ply, scene.cloud.points, evaluator.DrawGrasps(out.result.grasps, draw));
