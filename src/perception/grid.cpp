@@ -17,8 +17,14 @@ namespace {
 
 inline std::uint64_t Hash(std::uint64_t key) { return key * 0x9E3779B97F4A7C15ull; }
 
+// Coordinates beyond this many metres are left out like non-finite ones: no
+// sensor or model produces them (a corrupt file does), and squared distances
+// between such points would overflow the grid's single-precision arithmetic.
+constexpr double kMaxCoordinateM = 1e9;
+
 bool Finite(const Eigen::Vector3d& p) {
-  return std::isfinite(float(p.x())) && std::isfinite(float(p.y())) && std::isfinite(float(p.z()));
+  return std::abs(p.x()) <= kMaxCoordinateM && std::abs(p.y()) <= kMaxCoordinateM &&
+         std::abs(p.z()) <= kMaxCoordinateM;
 }
 
 // LSD radix sort of (key, value) pairs by key, 11 bits a pass, passes above max_key skipped.
@@ -334,7 +340,9 @@ void PointGrid::ForEachKnn(int k, int num_threads, const Visitor& visit) const {
         const float face = std::min({below[0], below[1], below[2], above[0], above[1], above[2]});
         const float reach1 = h + face;
         bool fast = false;
-        for (float t2 = guess_d2; t2 <= reach1 * reach1; t2 *= 2.0f) {
+        // At most 64 doublings: the radius always grows past reach1 well before.
+        float t2 = std::max(guess_d2, std::numeric_limits<float>::min());
+        for (int doubling = 0; doubling < 64 && t2 <= reach1 * reach1; ++doubling, t2 *= 2.0f) {
           // Branch-free compaction: every point is written, the count advances when inside.
           int m = 0;
           float* wd = within_d2.data();

@@ -310,6 +310,28 @@ TEST(Normals, RejectsBadOptions) {
   EXPECT_THROW(EstimateNormals(c, o), std::invalid_argument);
 }
 
+// Corrupt values a few points carry (1e30 m, 3e38 m): treated like NaN points
+// (NaN normals), the rest unaffected. Single-precision squared distances
+// between such points overflow; the neighbour search used to spin on them.
+TEST(Normals, AbsurdlyFarPointsAreLeftOutLikeNaN) {
+  const auto s = test::Sphere(2000, 0.05, Eigen::Vector3d::Zero(), 0.0);
+  Cloud c = s.cloud;
+  const Eigen::Index n = c.size();
+  const double far[] = {1e30, -3e38, 6e36, 2e9, -1e12, 1e20};
+  c.points.conservativeResize(3, n + 12);
+  for (int i = 0; i < 12; ++i) c.points.col(n + i) << far[i % 6], 0.01 * i, far[(i + 2) % 6];
+  for (const NormalMethod method : {NormalMethod::kKnn, NormalMethod::kRadius}) {
+    NormalOptions o;
+    o.method = method;
+    o.k = 10;
+    o.radius_m = 0.008;
+    const NormalResult r = EstimateNormals(c, o);
+    EXPECT_EQ(r.num_valid, n);
+    for (int i = 0; i < 12; ++i) EXPECT_FALSE(r.normals.col(n + i).allFinite()) << i;
+    EXPECT_LT(Median(AngleErrorsDeg(r.normals.leftCols(n), s.true_normals)), 1.5);
+  }
+}
+
 TEST(Normals, TinyAndEmptyClouds) {
   Cloud empty;
   EXPECT_EQ(EstimateNormals(empty).num_valid, 0);

@@ -68,7 +68,8 @@ struct NormalResult {
 };
 
 /// Estimates normals and curvature for every point, in input order (NaN points
-/// get NaN normals). Throws std::invalid_argument on bad options (e.g.
+/// get NaN normals, and so do points beyond 1e9 m of the origin: corrupt values,
+/// left out of the neighbour search). Throws std::invalid_argument on bad options (e.g.
 /// kOrganized on an unorganized cloud). Complexity: O(N k) expected for kKnn
 /// on surface-like data (exact neighbours from a hashed grid), O(N) for
 /// kOrganized with O(width) working memory per thread besides the result.
