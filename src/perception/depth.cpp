@@ -90,6 +90,8 @@ CameraIntrinsics ReadIntrinsicsJson(const std::string& path) {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw std::invalid_argument(path + ": not valid JSON: " + e.what());
+  } catch (const nlohmann::json::exception& e) {  // e.g. a number beyond double's range
+    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
   }
   if (!j.is_object()) throw std::invalid_argument(path + ": expected a JSON object");
   auto number = [&](const char* key) -> double {

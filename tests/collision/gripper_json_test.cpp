@@ -73,6 +73,10 @@ TEST(CollisionGripperJson, ErrorsNameTheField) {
   EXPECT_NE(ErrorOf(with("\"palm\"", "\"palms\"")).find("field 'palms': unknown key"), std::string::npos);
   const std::string syntax = ErrorOf("{\"type\":\n \"parallel_jaw\",\n ]");
   EXPECT_NE(syntax.find("gripper_json_test.json:3"), std::string::npos) << syntax;
+  // A number beyond double's range is malformed input (nlohmann reports it as
+  // out_of_range, not as a parse error).
+  const std::string overflow = ErrorOf(with("\"width_m\": 0.02", "\"width_m\": 2e999"));
+  EXPECT_NE(overflow.find("gripper_json_test.json: malformed JSON"), std::string::npos) << overflow;
   const std::string multi = ErrorOf(R"({"type": "multi_finger", "fingertips": [
       {"position_m": [0.05, 0, 0], "closing_direction": [-1, 0, 0], "travel_m": 0.05, "radius_m": 0.01},
       {"position_m": [-0.05, 0, 0], "closing_direction": [1, 0, 0], "travel_m": 0.05, "radius_m": 0}]})");

@@ -365,6 +365,8 @@ TEST(BadInput, DepthAndIntrinsics) {
   EXPECT_NE(ErrorOf([&] { ReadIntrinsicsJson(json); }).find("missing"), std::string::npos);
   WriteFile(json, "{not json");
   EXPECT_NE(ErrorOf([&] { ReadIntrinsicsJson(json); }).find(json), std::string::npos);
+  WriteFile(json, R"({"width": 640, "height": 480, "fx": 1e999, "fy": 525, "cx": 320, "cy": 240, "depth_scale_m_per_unit": 0.001})");
+  EXPECT_NE(ErrorOf([&] { ReadIntrinsicsJson(json); }).find(json + ": not valid JSON"), std::string::npos);
 }
 
 #ifdef GRASPEVAL_CLI

@@ -131,6 +131,9 @@ TEST(CliEvaluate, BadGraspFilesExit2NamingFileAndField) {
   WriteFile(sheared, "{\"grasps\": [{\"pose\": [[1,0.5,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]}");
   ExpectBadInput(base + sheared, out, "grasps[0].pose");
   ExpectBadInput(base + "/no/such/grasps.json", out, "/no/such/grasps.json");
+  const std::string overflow = TmpPath("grasps_overflow.json");
+  WriteFile(overflow, "{\"grasps\": [{\"pose\": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1e999]]}]}");
+  ExpectBadInput(base + overflow, out, overflow + ": malformed JSON");
 }
 
 TEST(CliRank, BatchReportsTheBadItemAndProcessesTheRest) {

@@ -244,6 +244,8 @@ GripperModel LoadGripper(const std::string& preset_or_path) {
     long line = 1;
     for (size_t i = 0; i < std::min(text.size(), size_t(e.byte)); ++i) line += text[i] == '\n';
     throw InputError(Where(preset_or_path, line) + ": malformed JSON: " + e.what());
+  } catch (const nlohmann::json::exception& e) {  // e.g. a number beyond double's range
+    throw InputError(Where(preset_or_path) + ": malformed JSON: " + e.what());
   }
   return ParseGripperJson(doc, preset_or_path);
 }

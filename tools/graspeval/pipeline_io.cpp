@@ -211,6 +211,8 @@ std::vector<Eigen::Matrix4d> ReadGraspPoses(const std::string& path) {
     doc = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(Where(path, LineOf(text, e.byte > 0 ? e.byte - 1 : 0)) + ": malformed JSON");
+  } catch (const nlohmann::json::exception& e) {  // e.g. a number beyond double's range
+    throw InputError(Where(path) + ": malformed JSON: " + e.what());
   }
   if (!doc.is_object()) throw InputError(path + ": expected an object with \"grasps\"");
   for (const auto& [key, value] : doc.items()) {
