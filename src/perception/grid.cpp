@@ -17,15 +17,7 @@ namespace {
 
 inline std::uint64_t Hash(std::uint64_t key) { return key * 0x9E3779B97F4A7C15ull; }
 
-// Coordinates beyond this many metres are left out like non-finite ones: no
-// sensor or model produces them (a corrupt file does), and squared distances
-// between such points would overflow the grid's single-precision arithmetic.
-constexpr double kMaxCoordinateM = 1e9;
-
-bool Finite(const Eigen::Vector3d& p) {
-  return std::abs(p.x()) <= kMaxCoordinateM && std::abs(p.y()) <= kMaxCoordinateM &&
-         std::abs(p.z()) <= kMaxCoordinateM;
-}
+bool Finite(const Eigen::Vector3d& p) { return UsablePoint(p); }  // see kMaxCoordinateM
 
 // LSD radix sort of (key, value) pairs by key, 11 bits a pass, passes above max_key skipped.
 void RadixSort(std::vector<std::uint64_t>* keys, std::vector<int>* values, std::uint64_t max_key) {

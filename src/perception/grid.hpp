@@ -3,6 +3,7 @@
 // candidate block is gathered once per occupied cell, not once per query).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -10,6 +11,18 @@
 #include <Eigen/Core>
 
 namespace graspeval::perception::internal {
+
+/// Coordinates beyond this many metres are treated like non-finite ones by the
+/// grid and the normal estimation: no sensor or model produces them (a corrupt
+/// file does), and squared distances between such points would overflow the
+/// grid's single-precision arithmetic.
+inline constexpr double kMaxCoordinateM = 1e9;
+
+/// Finite and within kMaxCoordinateM on every axis.
+inline bool UsablePoint(const Eigen::Vector3d& p) {
+  return std::abs(p.x()) <= kMaxCoordinateM && std::abs(p.y()) <= kMaxCoordinateM &&
+         std::abs(p.z()) <= kMaxCoordinateM;
+}
 
 class PointGrid {
  public:

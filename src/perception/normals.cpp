@@ -35,7 +35,8 @@ int Threads(int requested) {
 #endif
 }
 
-bool FinitePoint(const Eigen::Vector3d& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
+// Finite and not absurdly far (internal::kMaxCoordinateM): the same points the grid indexes.
+bool FinitePoint(const Eigen::Vector3d& p) { return internal::UsablePoint(p); }
 
 // PCA of the neighbours: smallest-eigenvalue eigenvector and surface variation.
 void PcaNormal(const Eigen::Ref<const Eigen::Matrix3Xd>& points, Eigen::Index query, const int* ids, int count,

@@ -330,6 +330,18 @@ TEST(Normals, AbsurdlyFarPointsAreLeftOutLikeNaN) {
     for (int i = 0; i < 12; ++i) EXPECT_FALSE(r.normals.col(n + i).allFinite()) << i;
     EXPECT_LT(Median(AngleErrorsDeg(r.normals.leftCols(n), s.true_normals)), 1.5);
   }
+  // Nor do they move the choice of orientation: a single view with one corrupt
+  // point still faces the sensor (its bounds would otherwise contain the sensor).
+  auto front = test::Sphere(4000, 0.05, Eigen::Vector3d(0, 0, 0.5), 0.0);
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < front.cloud.size(); ++i)
+    if (front.true_normals(2, i) < -0.2) keep.push_back(i);
+  Cloud view = ExtractIndices(front.cloud, keep);
+  view.points.conservativeResize(3, view.size() + 1);
+  view.points.col(view.size() - 1) << 1e30, -1e30, -1e30;
+  const NormalResult r = EstimateNormals(view);
+  EXPECT_EQ(r.orientation, NormalOrientation::kViewpoint);
+  for (Eigen::Index i = 0; i + 1 < view.size(); ++i) ASSERT_GE(r.normals.col(i).dot(-view.points.col(i)), 0.0) << i;
 }
 
 TEST(Normals, TinyAndEmptyClouds) {
