@@ -165,6 +165,18 @@ Timing TimeGraspeval(const Problem& p, int runs) {
   return Judge(p, r.x, r.y, r.z, r.s, t);
 }
 
+// Sums over a family of problems for one solver.
+struct FamilySums {
+  double time_s = 0.0, iterations = 0.0;
+  int unsolved = 0, inaccurate = 0;
+  void Add(const Timing& t) {
+    time_s += t.median_s;
+    iterations += t.iterations;
+    unsolved += !t.solved;
+    inaccurate += !t.accurate;
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -195,34 +207,25 @@ int main(int argc, char** argv) {
   for (const Size& s : sizes) {
     const std::vector<Problem> family =
         graspeval::socp::test::RequiredForceFamily(s.contacts, s.soft, 32);
-    double te = 0.0, tm = 0.0, tg = 0.0, ie = 0.0, im = 0.0, ig = 0.0, worst_tol = 1e-8;
-    int unsolved_e = 0, unsolved_g = 0, inaccurate_e = 0, inaccurate_m = 0, inaccurate_g = 0;
+    FamilySums e, m, g;
+    double worst_tol = 1e-8;
     for (const Problem& p : family) {
       double tol = 1e-8;
-      const Timing e = TimeEcos(p, runs / 10), m = TimeEcosMatched(p, runs / 10, &tol),
-                   g = TimeGraspeval(p, runs / 10);
-      te += e.median_s;
-      tm += m.median_s;
-      tg += g.median_s;
-      ie += e.iterations;
-      im += m.iterations;
-      ig += g.iterations;
+      e.Add(TimeEcos(p, runs / 10));
+      m.Add(TimeEcosMatched(p, runs / 10, &tol));
+      g.Add(TimeGraspeval(p, runs / 10));
       worst_tol = std::min(worst_tol, tol);
-      unsolved_e += !e.solved;
-      unsolved_g += !g.solved;
-      inaccurate_e += !e.accurate;
-      inaccurate_m += !m.accurate;
-      inaccurate_g += !g.accurate;
     }
     const double k = static_cast<double>(family.size());
     std::printf(
         "%-34s %14.1f us %5.2f %13.1f us %5.2f %6.2fx   unsolved %d / %d, outside 1e-8 %d / %d\n",
-        (std::string(s.name) + ", family of 32 (mean)").c_str(), 1e6 * te / k, ie / k, 1e6 * tg / k,
-        ig / k, te / tg, unsolved_e, unsolved_g, inaccurate_e, inaccurate_g);
+        (std::string(s.name) + ", family of 32 (mean)").c_str(), 1e6 * e.time_s / k,
+        e.iterations / k, 1e6 * g.time_s / k, g.iterations / k, e.time_s / g.time_s, e.unsolved,
+        g.unsolved, e.inaccurate, g.inaccurate);
     std::printf(
         "%-34s %14.1f us %5.2f %22s %6.2fx   ECOS tolerance down to %.0e, outside 1e-8 %d\n",
-        "  ECOS at graspeval's accuracy", 1e6 * tm / k, im / k, "", tm / tg, worst_tol,
-        inaccurate_m);
+        "  ECOS at graspeval's accuracy", 1e6 * m.time_s / k, m.iterations / k, "",
+        m.time_s / g.time_s, worst_tol, m.inaccurate);
   }
   return 0;
 }
