@@ -17,8 +17,6 @@ namespace {
 
 inline std::uint64_t Hash(std::uint64_t key) { return key * 0x9E3779B97F4A7C15ull; }
 
-bool Finite(const Eigen::Vector3d& p) { return UsablePoint(p); }  // see kMaxCoordinateM
-
 // LSD radix sort of (key, value) pairs by key, 11 bits a pass, passes above max_key skipped.
 void RadixSort(std::vector<std::uint64_t>* keys, std::vector<int>* values, std::uint64_t max_key) {
   const std::size_t n = keys->size();
@@ -47,7 +45,7 @@ PointGrid::PointGrid(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double ce
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector3d hi = -lo;
   for (Eigen::Index i = 0; i < points.cols(); ++i) {
-    if (!Finite(points.col(i))) continue;
+    if (!UsablePoint(points.col(i))) continue;
     valid.push_back(int(i));
     lo = lo.cwiseMin(points.col(i));
     hi = hi.cwiseMax(points.col(i));
@@ -95,7 +93,7 @@ double PointGrid::SuggestKnnCell(const Eigen::Ref<const Eigen::Matrix3Xd>& point
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   Eigen::Index n = 0;
   for (Eigen::Index i = 0; i < points.cols(); ++i) {
-    if (!Finite(points.col(i))) continue;
+    if (!UsablePoint(points.col(i))) continue;
     lo = lo.cwiseMin(points.col(i));
     hi = hi.cwiseMax(points.col(i));
     ++n;

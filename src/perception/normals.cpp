@@ -35,9 +35,6 @@ int Threads(int requested) {
 #endif
 }
 
-// Finite and not absurdly far (internal::kMaxCoordinateM): the same points the grid indexes.
-bool FinitePoint(const Eigen::Vector3d& p) { return internal::UsablePoint(p); }
-
 // PCA of the neighbours: smallest-eigenvalue eigenvector and surface variation.
 void PcaNormal(const Eigen::Ref<const Eigen::Matrix3Xd>& points, Eigen::Index query, const int* ids, int count,
                Eigen::Matrix3Xd* normals, Eigen::VectorXd* curvature) {
@@ -72,7 +69,7 @@ Bounds FiniteBounds(const Eigen::Ref<const Eigen::Matrix3Xd>& points) {
   b.lo.setConstant(std::numeric_limits<double>::infinity());
   b.hi = -b.lo;
   for (Eigen::Index i = 0; i < points.cols(); ++i) {
-    if (!FinitePoint(points.col(i))) continue;
+    if (!internal::UsablePoint(points.col(i))) continue;
     b.lo = b.lo.cwiseMin(points.col(i));
     b.hi = b.hi.cwiseMax(points.col(i));
     b.any = true;
@@ -159,7 +156,7 @@ class OrganizedKernel {
     double& curv_out = res_->curvature.data()[i];
     n_out[0] = n_out[1] = n_out[2] = curv_out = kNaN;
     const Eigen::Vector3d p(p_[3 * i], p_[3 * i + 1], p_[3 * i + 2]);
-    if (!FinitePoint(p)) return 0;
+    if (!internal::UsablePoint(p)) return 0;
     const Eigen::Vector3d pr = p - ref_;
     const double depth = std::abs(p.z()) > 0 ? std::abs(p.z()) : p.norm();
     const double tol = ratio_ * depth;
@@ -233,7 +230,7 @@ void OrganizedNormals(const Cloud& cloud, const NormalOptions& o, const std::opt
   const int h = cloud.height;
   Eigen::Vector3d ref = Eigen::Vector3d::Zero();
   for (Eigen::Index i = 0; i < cloud.size(); ++i)
-    if (FinitePoint(cloud.points.col(i))) { ref = cloud.points.col(i); break; }
+    if (internal::UsablePoint(cloud.points.col(i))) { ref = cloud.points.col(i); break; }
   const OrganizedKernel kernel(cloud, o, ref, flip_towards, res);
   const int threads = Threads(o.num_threads);
   // A few bands per thread balance a loaded machine; each band re-reads 2 r + 1 rows.
@@ -266,7 +263,7 @@ NormalOrientation OrientNormals(const PointsView& points, Eigen::Matrix3Xd* norm
                                 const Eigen::Vector3d& viewpoint, int graph_k) {
   if (normals->cols() != points.cols()) throw std::invalid_argument("OrientNormals: normals and points differ in size");
   const Eigen::Index n = points.cols();
-  auto valid = [&](Eigen::Index i) { return FinitePoint(points.col(i)) && normals->col(i).allFinite(); };
+  auto valid = [&](Eigen::Index i) { return internal::UsablePoint(points.col(i)) && normals->col(i).allFinite(); };
   if (mode == NormalOrientation::kNone) return mode;
   if (mode == NormalOrientation::kAuto) {
     const Bounds b = FiniteBounds(points);
