@@ -27,6 +27,7 @@
 // Candidate sampling, evaluation and ranking.
 #include "graspeval/pipeline/contour_normals.hpp"
 #include "graspeval/pipeline/evaluator.hpp"
+#include "graspeval/pipeline/prepare.hpp"
 #include "graspeval/pipeline/pictures.hpp"
 #include "graspeval/pipeline/results.hpp"
 #include "graspeval/pipeline/sampling.hpp"

@@ -9,6 +9,7 @@ graspeval_add_library(perception
     preprocess.cpp
     reference.cpp
     sampling.cpp
+    silhouette.cpp
     text_io.cpp
   PUBLIC graspeval::core Eigen3::Eigen
   PRIVATE ${PCL_LIBRARIES} ${OpenCV_LIBS} nlohmann_json::nlohmann_json)

@@ -91,10 +91,11 @@ class OrganizedKernel {
   static constexpr int kAbove = 14;  // 4 channels over rows v-r .. v-1
   static constexpr int kChannels = 18;
 
+  // Pixels with skip[i] set are left NaN (skip may be null).
   OrganizedKernel(const Cloud& cloud, const NormalOptions& o, const Eigen::Vector3d& ref,
-                  const std::optional<Eigen::Vector3d>& flip_towards, NormalResult* res)
+                  const std::optional<Eigen::Vector3d>& flip_towards, const char* skip, NormalResult* res)
       : p_(cloud.points.data()), w_(cloud.width), h_(cloud.height), r_(o.organized_window_px),
-        ratio_(o.max_depth_change_ratio), ref_(ref), flip_(flip_towards), res_(res) {
+        ratio_(o.max_depth_change_ratio), ref_(ref), flip_(flip_towards), skip_(skip), res_(res) {
     min_side_ = std::max(1, r_ * (2 * r_ + 1) / 4);
   }
 
@@ -155,6 +156,7 @@ class OrganizedKernel {
     double* n_out = res_->normals.data() + 3 * i;
     double& curv_out = res_->curvature.data()[i];
     n_out[0] = n_out[1] = n_out[2] = curv_out = kNaN;
+    if (skip_ && skip_[i]) return 0;
     const Eigen::Vector3d p(p_[3 * i], p_[3 * i + 1], p_[3 * i + 2]);
     if (!internal::UsablePoint(p)) return 0;
     const Eigen::Vector3d pr = p - ref_;
@@ -220,18 +222,19 @@ class OrganizedKernel {
   double ratio_;
   Eigen::Vector3d ref_;
   std::optional<Eigen::Vector3d> flip_;
+  const char* skip_;
   NormalResult* res_;
 };
 
 // Fills res->normals / curvature (already sized, any contents) for every pixel and
 // res->num_valid; flips towards *flip_towards in the same pass when given.
 void OrganizedNormals(const Cloud& cloud, const NormalOptions& o, const std::optional<Eigen::Vector3d>& flip_towards,
-                      NormalResult* res) {
+                      const char* skip, NormalResult* res) {
   const int h = cloud.height;
   Eigen::Vector3d ref = Eigen::Vector3d::Zero();
   for (Eigen::Index i = 0; i < cloud.size(); ++i)
     if (internal::UsablePoint(cloud.points.col(i))) { ref = cloud.points.col(i); break; }
-  const OrganizedKernel kernel(cloud, o, ref, flip_towards, res);
+  const OrganizedKernel kernel(cloud, o, ref, flip_towards, skip, res);
   const int threads = Threads(o.num_threads);
   // A few bands per thread balance a loaded machine; each band re-reads 2 r + 1 rows.
   const int bands = std::max(1, std::min(h / std::max(1, 2 * o.organized_window_px + 1), threads == 1 ? 1 : 4 * threads));
@@ -242,6 +245,113 @@ void OrganizedNormals(const Cloud& cloud, const NormalOptions& o, const std::opt
     valid += kernel.RunBand(v0, v1);
   }
   res->num_valid = valid;
+}
+
+// Depth of a point for the organized tests: z in a camera frame, else the range.
+inline double Depth(const Eigen::Vector3d& p) { return std::abs(p.z()) > 0 ? std::abs(p.z()) : p.norm(); }
+
+// Pixels whose (2 r + 1)^2 window holds an invalid pixel or a depth jump
+// (adjacent pixels whose depths differ by more than ratio of their depth):
+// there the window sums would mix surfaces, so OrganizedEdgeNormals() takes over.
+std::vector<char> EdgeNearMask(const Cloud& cloud, int r, double ratio) {
+  const int w = cloud.width, h = cloud.height;
+  const Eigen::Matrix3Xd& P = cloud.points;
+  auto depth = [&](int u, int v) {
+    const Eigen::Vector3d p = P.col(Eigen::Index(v) * w + u);
+    return internal::UsablePoint(p) ? Depth(p) : kNaN;
+  };
+  // Summed-area table of the jump flags, (w + 1) x (h + 1).
+  std::vector<int> sat(std::size_t(w + 1) * std::size_t(h + 1), 0);
+  for (int v = 0; v < h; ++v) {
+    int row = 0;
+    for (int u = 0; u < w; ++u) {
+      const double d = depth(u, v);
+      bool jump = !std::isfinite(d);
+      if (!jump && u + 1 < w) {
+        const double dr = depth(u + 1, v);
+        jump = !std::isfinite(dr) || std::abs(dr - d) > ratio * d;
+      }
+      if (!jump && v + 1 < h) {
+        const double db = depth(u, v + 1);
+        jump = !std::isfinite(db) || std::abs(db - d) > ratio * d;
+      }
+      row += jump;
+      sat[std::size_t(v + 1) * std::size_t(w + 1) + std::size_t(u + 1)] =
+          sat[std::size_t(v) * std::size_t(w + 1) + std::size_t(u + 1)] + row;
+    }
+  }
+  std::vector<char> mask(std::size_t(w) * std::size_t(h), 0);
+  for (int v = 0; v < h; ++v) {
+    const int v0 = std::max(0, v - r), v1 = std::min(h, v + r + 1);
+    for (int u = 0; u < w; ++u) {
+      const int u0 = std::max(0, u - r), u1 = std::min(w, u + r + 1);
+      const int count = sat[std::size_t(v1) * std::size_t(w + 1) + std::size_t(u1)] -
+                        sat[std::size_t(v0) * std::size_t(w + 1) + std::size_t(u1)] -
+                        sat[std::size_t(v1) * std::size_t(w + 1) + std::size_t(u0)] +
+                        sat[std::size_t(v0) * std::size_t(w + 1) + std::size_t(u0)];
+      mask[std::size_t(v) * std::size_t(w) + std::size_t(u)] = count > 0;
+    }
+  }
+  return mask;
+}
+
+// Pixels per radian of an organized pinhole cloud: the median over horizontal
+// neighbour pairs of 1 / |x2/z2 - x1/z1| (0 when none is found).
+double EstimateFocalPx(const Cloud& cloud) {
+  const int w = cloud.width, h = cloud.height;
+  std::vector<double> f;
+  for (int v = 0; v < h; v += std::max(1, h / 64))
+    for (int u = 0; u + 1 < w; ++u) {
+      const Eigen::Vector3d a = cloud.points.col(Eigen::Index(v) * w + u), b = cloud.points.col(Eigen::Index(v) * w + u + 1);
+      if (!internal::UsablePoint(a) || !internal::UsablePoint(b) || !(a.z() > 0) || !(b.z() > 0)) continue;
+      const double dx = std::abs(b.x() / b.z() - a.x() / a.z());
+      if (dx > 0) f.push_back(1.0 / dx);
+    }
+  if (f.empty()) return 0.0;
+  std::nth_element(f.begin(), f.begin() + f.size() / 2, f.end());
+  return f[f.size() / 2];
+}
+
+// The pixels the window kernel left without a normal (near depth edges and
+// invalid pixels): PCA of the window pixels within a 3-D radius of the pixel,
+// 2 r pixel pitches at its depth (so a surface tilted up to 60 degrees keeps
+// its whole window, and a background more than that behind stays out). These
+// include the silhouettes of objects, where the grasps across a bottle or a
+// can make contact. Returns the number of pixels given a normal.
+Eigen::Index OrganizedEdgeNormals(const Cloud& cloud, const NormalOptions& o,
+                                  const std::optional<Eigen::Vector3d>& flip_towards, NormalResult* res) {
+  const int w = cloud.width, h = cloud.height, r = o.organized_window_px;
+  const int threads = Threads(o.num_threads);
+  const int min_count = std::max(4, (2 * r + 1) * (r + 1) / 4);
+  const double focal = EstimateFocalPx(cloud);
+  Eigen::Index added = 0;
+#pragma omp parallel for schedule(dynamic, 8) num_threads(threads) reduction(+ : added)
+  for (int v = 0; v < h; ++v) {
+    std::vector<int> ids;
+    for (int u = 0; u < w; ++u) {
+      const Eigen::Index i = Eigen::Index(v) * w + u;
+      if (!std::isnan(res->normals(0, i))) continue;
+      const Eigen::Vector3d p = cloud.points.col(i);
+      if (!internal::UsablePoint(p)) continue;
+      const double depth = Depth(p);
+      // Without a pinhole estimate (not a camera-frame cloud), the depth tolerance.
+      const double radius = focal > 0 ? 2.0 * r * depth / focal : o.max_depth_change_ratio * depth;
+      const double r2 = radius * radius;
+      ids.clear();
+      for (int y = std::max(0, v - r); y <= std::min(h - 1, v + r); ++y)
+        for (int x = std::max(0, u - r); x <= std::min(w - 1, u + r); ++x) {
+          const Eigen::Index j = Eigen::Index(y) * w + x;
+          const Eigen::Vector3d q = cloud.points.col(j);
+          if (internal::UsablePoint(q) && (q - p).squaredNorm() <= r2) ids.push_back(int(j));
+        }
+      if (int(ids.size()) < min_count) continue;
+      PcaNormal(cloud.points, i, ids.data(), int(ids.size()), &res->normals, &res->curvature);
+      if (std::isnan(res->normals(0, i))) continue;
+      if (flip_towards && res->normals.col(i).dot(*flip_towards - p) < 0) res->normals.col(i) *= -1.0;
+      ++added;
+    }
+  }
+  return added;
 }
 
 }  // namespace
@@ -380,7 +490,12 @@ NormalResult EstimateNormals(const Cloud& cloud, const NormalOptions& options) {
     res.normals.resize(3, n);  // every column is written by the kernel
     res.curvature.resize(n);
     const bool flip = mode == NormalOrientation::kViewpoint;
-    OrganizedNormals(cloud, options, flip ? std::optional<Eigen::Vector3d>(vp) : std::nullopt, &res);
+    const std::optional<Eigen::Vector3d> flip_towards = flip ? std::optional<Eigen::Vector3d>(vp) : std::nullopt;
+    std::vector<char> skip;
+    if (options.organized_edge_normals)
+      skip = EdgeNearMask(cloud, options.organized_window_px, options.max_depth_change_ratio);
+    OrganizedNormals(cloud, options, flip_towards, skip.empty() ? nullptr : skip.data(), &res);
+    if (options.organized_edge_normals) res.num_valid += OrganizedEdgeNormals(cloud, options, flip_towards, &res);
     if (flip) {
       res.orientation = mode;
       return res;

@@ -3,6 +3,7 @@ graspeval_add_library(pipeline
     scenes.cpp
     sampling.cpp
     contour_normals.cpp
+    prepare.cpp
     results.cpp
     evaluator.cpp
     pictures.cpp

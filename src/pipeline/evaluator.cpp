@@ -11,6 +11,7 @@
 #include <unordered_map>
 
 #include "pipeline/point_grid.hpp"
+#include <limits>
 
 namespace graspeval::pipeline {
 namespace {
@@ -163,10 +164,20 @@ Evaluator::Evaluator(collision::Scene scene, collision::ParallelJawGripper gripp
       ++counts[static_cast<size_t>(cell_label[i])];
     }
   }
+  num_large_clusters_ = 0;
+  large_cluster_.assign(static_cast<size_t>(num_labels), 0);
+  for (int l = 0; l < num_labels; ++l)
+    if (counts[static_cast<size_t>(l)] >= kMinSampledObjectPoints) {
+      large_cluster_[static_cast<size_t>(l)] = 1;
+      ++num_large_clusters_;
+    }
   cluster_centroids_.resize(static_cast<size_t>(num_labels));
   for (int l = 0; l < num_labels; ++l) cluster_centroids_[static_cast<size_t>(l)] = sums[static_cast<size_t>(l)] / counts[static_cast<size_t>(l)];
   object_points_ = std::move(object);
   grid_ = std::move(grid);
+  cluster_of_input_.assign(static_cast<size_t>(points_.cols()), -1);
+  for (size_t j = 0; j < object_index.size(); ++j)
+    cluster_of_input_[static_cast<size_t>(object_index[j])] = cluster_of_point_[j];
 
   SamplingOptions index;
   index.viewpoint_B = viewpoint_;
@@ -175,11 +186,30 @@ Evaluator::Evaluator(collision::Scene scene, collision::ParallelJawGripper gripp
     index.plane_offset_m = plane->offset_m;
     index.exclude_below_m = options_.plane_inlier_distance_m;
   }
-  sampler_ = std::make_shared<const AntipodalSampler>(points_, normals_, index);
+  sampler_ = std::make_shared<const AntipodalSampler>(points_, normals_, index, &cluster_of_input_, kMinSampledObjectPoints);
 }
 
+namespace {
+EvaluatorOptions WithPlaneBand(EvaluatorOptions options, double plane_band_m) {
+  options.plane_inlier_distance_m = plane_band_m;
+  return options;
+}
+}  // namespace
+
+Evaluator::Evaluator(const PreparedScene& prepared, collision::ParallelJawGripper gripper,
+                     const EvaluatorOptions& options)
+    : Evaluator(prepared.scene ? *prepared.scene
+                               : throw std::invalid_argument("Evaluator: the prepared scene has no collision scene"),
+                std::move(gripper), prepared.cloud.points, prepared.cloud.normals,
+                WithPlaneBand(options, prepared.plane_band_m), prepared.viewpoint_B) {}
+
 Eigen::Vector3d Evaluator::ObjectCenter(const Eigen::Vector3d& p_B) const {
-  if (!p_B.allFinite() || object_points_.cols() == 0) return object_centroid_;
+  const int cluster = ObjectCluster(p_B);
+  return cluster < 0 ? object_centroid_ : cluster_centroids_[static_cast<size_t>(cluster)];
+}
+
+int Evaluator::ObjectCluster(const Eigen::Vector3d& p_B) const {
+  if (!p_B.allFinite() || object_points_.cols() == 0) return -1;
   int best = -1;
   double best_d2 = std::numeric_limits<double>::infinity();
   grid_->ForEachNear(grid_->Cell(p_B), [&](int j) {
@@ -189,8 +219,8 @@ Eigen::Vector3d Evaluator::ObjectCenter(const Eigen::Vector3d& p_B) const {
       best = j;
     }
   });
-  if (best < 0) return object_centroid_;
-  return cluster_centroids_[static_cast<size_t>(cluster_of_point_[static_cast<size_t>(best)])];
+  if (best < 0) return -1;
+  return cluster_of_point_[static_cast<size_t>(best)];
 }
 
 GraspResult Evaluator::EvaluateOne(const Eigen::Matrix4d& X_BG, int candidate_index,
@@ -224,7 +254,8 @@ GraspResult Evaluator::EvaluateCandidate(const Eigen::Matrix4d& X_BG, int candid
   mechanics::GraspInput input;
   input.contacts = g.contacts;
   input.model = options_.contact_model;
-  input.center = ObjectCenter(g.contacts.empty() ? Eigen::Vector3d(X_BG.block<3, 1>(0, 3)) : g.contacts[0].position);
+  r.object = ObjectCluster(g.contacts.empty() ? Eigen::Vector3d(X_BG.block<3, 1>(0, 3)) : g.contacts[0].position);
+  input.center = r.object < 0 ? object_centroid_ : cluster_centroids_[static_cast<size_t>(r.object)];
   mechanics::ExternalWrench gravity;
   gravity.name = "gravity";
   gravity.force_n = options_.mass_kg * gravity_;
@@ -348,6 +379,14 @@ RankResult Evaluator::Run(const std::vector<Eigen::Matrix4d>& poses, int top_k, 
     if (r.status == GraspStatus::kOk) ++s.holding;
     kept.push_back(std::move(r));
   }
+  {
+    std::vector<char> holds(cluster_centroids_.size(), 0);
+    for (const GraspResult& r : kept)
+      if (r.status == GraspStatus::kOk && r.object >= 0 && large_cluster_[static_cast<size_t>(r.object)])
+        holds[static_cast<size_t>(r.object)] = 1;
+    s.objects = num_large_clusters_;
+    for (const char h : holds) s.objects_holding += h;
+  }
   SortAndRank(&kept);
   std::vector<GraspResult>& grasps = out.grasps;
   int ranked = 0;
@@ -386,10 +425,19 @@ RankResult Evaluator::Rank(const RankOptions& options, const ProgressCallback& p
       sampling.approach_spread_rad = M_PI * (n - 1) / n;
     }
   }
-  if (scene_.support_plane()) sampling.up_B = scene_.support_plane()->normal.normalized();
+  if (scene_.support_plane()) {
+    sampling.up_B = scene_.support_plane()->normal.normalized();
+    // The scene's plane band, unless the caller chose another exclusion.
+    if (sampling.exclude_below_m == -std::numeric_limits<double>::infinity()) {
+      sampling.plane_offset_m = scene_.support_plane()->offset_m;
+      sampling.exclude_below_m = options_.plane_inlier_distance_m;
+    }
+  }
   const std::vector<Candidate> candidates = sampler_->Matches(sampling)
                                                 ? sampler_->Sample(sampling, options.seed)
-                                                : AntipodalSampler(points_, normals_, sampling).Sample(sampling, options.seed);
+                                                : AntipodalSampler(points_, normals_, sampling, &cluster_of_input_,
+                                                                   kMinSampledObjectPoints)
+                                                      .Sample(sampling, options.seed);
   std::vector<Eigen::Matrix4d> poses;
   poses.reserve(candidates.size());
   for (const Candidate& c : candidates) poses.push_back(c.X_BG);

@@ -119,6 +119,9 @@ struct AntipodalSampler::Index {
   double max_facing_angle_rad = M_PI;
   // Bounds of the occupied cells, per axis (empty index: min > max).
   std::int64_t cell_min[3] = {1, 1, 1}, cell_max[3] = {0, 0, 0};
+  // With groups: the indexed points of each group that may be drawn as p (the
+  // sorted positions), one list a group; empty without groups.
+  std::vector<std::vector<int>> group_members;
 
   static std::uint64_t Key(std::int64_t x, std::int64_t y, std::int64_t z) {
     constexpr std::int64_t kOff = 1 << 20;
@@ -194,8 +197,13 @@ bool Excludes(const SamplingOptions& o) {
 
 }  // namespace
 
-AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals, const SamplingOptions& index_options) {
+AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals, const SamplingOptions& index_options,
+                                   const std::vector<int>* groups, int min_group_points) {
   RequireIndexFields(index_options);
+  if (groups && static_cast<Eigen::Index>(groups->size()) != points.cols())
+    throw std::invalid_argument("AntipodalSampler: " + std::to_string(groups->size()) + " group labels for " +
+                                std::to_string(points.cols()) + " points");
+  Require(min_group_points >= 1, "min_group_points must be >= 1");
   if (points.cols() != normals.cols())
     throw std::invalid_argument("AntipodalSampler: " + std::to_string(points.cols()) + " points but " +
                                 std::to_string(normals.cols()) + " normals");
@@ -236,6 +244,19 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals, const
       if (k == 0 || c > index->cell_max[a]) index->cell_max[a] = c;
     }
   index->max_facing_angle_rad = FacingBound(index->position, index->normal, index->viewpoint_B);
+  if (groups) {
+    int num_groups = 0;
+    for (const int g : *groups) num_groups = std::max(num_groups, g + 1);
+    std::vector<std::vector<int>> members(static_cast<size_t>(num_groups));
+    for (size_t k = 0; k < m; ++k) {
+      const int g = (*groups)[static_cast<size_t>(index->original[k])];
+      if (g >= 0) members[static_cast<size_t>(g)].push_back(static_cast<int>(k));
+    }
+    for (auto& list : members)
+      if (static_cast<int>(list.size()) >= min_group_points) index->group_members.push_back(std::move(list));
+    // One group holding every point shares nothing: draw as without groups.
+    if (index->group_members.size() == 1 && index->group_members[0].size() == m) index->group_members.clear();
+  }
   size_t capacity = 16;
   while (capacity < 2 * cells) capacity *= 2;
   index->slots.assign(capacity, Index::Slot{});
@@ -270,6 +291,8 @@ bool AntipodalSampler::Matches(const SamplingOptions& o) const {
 }
 
 int AntipodalSampler::num_indexed() const { return static_cast<int>(index_->position.size()); }
+
+int AntipodalSampler::num_groups() const { return static_cast<int>(index_->group_members.size()); }
 
 std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, std::uint64_t seed) const {
   options.Validate();
@@ -308,8 +331,17 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     std::mt19937_64 rng(DeriveSeed(seed, static_cast<std::uint64_t>(k)));
     std::uniform_int_distribution<size_t> pick(0, m - 1);
+    const auto& groups = x.group_members;
+    std::uniform_int_distribution<size_t> pick_group(0, groups.empty() ? 0 : groups.size() - 1);
     for (int attempt = 0; attempt < options.max_attempts_per_sample; ++attempt) {
-      const size_t ip = pick(rng);
+      // With groups, each group (object) gets an equal share of the draws.
+      size_t ip;
+      if (groups.empty()) {
+        ip = pick(rng);
+      } else {
+        const std::vector<int>& members = groups[pick_group(rng)];
+        ip = static_cast<size_t>(members[std::uniform_int_distribution<size_t>(0, members.size() - 1)(rng)]);
+      }
       const Eigen::Vector3d p = x.position[ip];
       const Eigen::Vector3d n_p = x.normal[ip];
       // The line direction: uniform over the friction cone about the inward

@@ -117,6 +117,9 @@ GeneratedScene Render(const ObjectShape& shape, const SceneOptions& options) {
       throw std::invalid_argument("SceneCamera: width_px and height_px must be in [1, 4096]");
     if (!(cam.focal_px > 0.0)) throw std::invalid_argument("SceneCamera.focal_px must be > 0");
   }
+  if (options.organized && options.views.size() != 1)
+    throw std::invalid_argument("SceneOptions.organized needs exactly one view");
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   std::mt19937_64 rng(options.seed);
   std::normal_distribution<double> noise(0.0, 1.0);
 
@@ -144,7 +147,14 @@ GeneratedScene Render(const ObjectShape& shape, const SceneOptions& options) {
         }
         if (shape.kind == ObjectShape::Kind::kBox) IntersectBox(shape, o_W, d_W, &hit);
         else IntersectCylinder(shape, o_W, d_W, &hit);
-        if (!std::isfinite(hit.t)) continue;
+        if (!std::isfinite(hit.t)) {
+          if (options.organized) {
+            pts.push_back(Eigen::Vector3d::Constant(kNaN));
+            nrm.push_back(Eigen::Vector3d::Constant(kNaN));
+            on_object.push_back(false);
+          }
+          continue;
+        }
         double t = hit.t;
         if (options.depth_noise_m > 0.0) t += options.depth_noise_m * noise(rng);
         const Eigen::Vector3d p_W = o_W + t * d_W;
@@ -162,6 +172,10 @@ GeneratedScene Render(const ObjectShape& shape, const SceneOptions& options) {
     scene.cloud.normals.col(static_cast<Eigen::Index>(i)) = nrm[i];
   }
   scene.cloud.viewpoint = Eigen::Vector3d::Zero();
+  if (options.organized) {
+    scene.cloud.width = options.views[0].width_px;
+    scene.cloud.height = options.views[0].height_px;
+  }
   scene.X_BW = X_BW;
   scene.table_normal_B = X_BW.linear() * Eigen::Vector3d::UnitZ();
   scene.table_offset_m = scene.table_normal_B.dot(X_BW.translation());

@@ -202,6 +202,7 @@ TEST(Normals, OrganizedEqualsDirectWindowSums) {
   for (int i = 0; i < 400; ++i) c.points.col(pick(rng)).setConstant(std::nan(""));
   NormalOptions o;
   o.method = NormalMethod::kOrganized;
+  o.organized_edge_normals = false;  // the window sums alone (edge pixels are another test's)
   o.num_threads = 3;  // several bands
   const NormalResult r = EstimateNormals(c, o);
   const int w = c.width, h = c.height, rad = o.organized_window_px;

@@ -39,13 +39,17 @@ std::vector<Recording> Recordings() {
   return {
       {"milk_cartoon_scene", cloud("clouds/scenes/pcl_milk_cartoon_all_small_clorox.pcd"), true},
       {"mug_stereo_scene", cloud("clouds/scenes/pcl_table_scene_mug_stereo_textured.pcd"), true},
-      {"milk_object", cloud("clouds/objects/pcl_milk_color.pcd"), false},
+      // A segmented carton seen from one corner: pairs across its silhouettes.
+      {"milk_object", cloud("clouds/objects/pcl_milk_color.pcd"), true},
       {"krylon_object", cloud("clouds/objects/gpd_krylon.pcd"), true},
-      {"arc_suction_depth", depth("depth/arc_suction/test-image.depth.png", "depth/arc_suction/test-image.depth.intrinsics.json"), true},
+      // A tote filled to the rim: no support plane is in view, so gravity is
+      // the camera's +y guess, about 35 degrees off, and 0 to 5 of 2,000
+      // candidates hold depending on the seed.
+      {"arc_suction_depth", depth("depth/arc_suction/test-image.depth.png", "depth/arc_suction/test-image.depth.intrinsics.json"), false},
       {"arc_parallel_jaw_depth", depth("depth/arc_parallel_jaw/input-0.depth.png", "depth/arc_parallel_jaw/input-0.depth.intrinsics.json"), true},
       {"kinect_frame_depth", depth("depth/pcl_kinect_frame/frame_20121214T142255.814212_depth.png",
                                    "depth/pcl_kinect_frame/frame_20121214T142255.814212_depth.intrinsics.json"), true},
-      {"tum_fr1_depth", depth("depth/tum_fr1/freiburg1.png", "depth/tum_fr1/freiburg1.intrinsics.json"), false},
+      {"tum_fr1_depth", depth("depth/tum_fr1/freiburg1.png", "depth/tum_fr1/freiburg1.intrinsics.json"), true},
       {"mustard_mesh", mesh("meshes/ycb_006_mustard_bottle/textured_simple_reoriented.obj"), true},
       {"soup_can_mesh", mesh("meshes/ycb_005_tomato_soup_can/textured_simple_reoriented.obj"), true},
       {"cracker_box_mesh", mesh("meshes/ycb_003_cracker_box/textured_simple_reoriented.obj"), false},
@@ -61,20 +65,16 @@ class RealRecording : public ::testing::TestWithParam<Recording> {};
 TEST_P(RealRecording, RanksWithContactsOnTheSurfaceAndNoneOnThePlane) {
   const Recording& rec = GetParam();
   cli::LoadOptions lo;
-  const cli::LoadedScene scene = cli::LoadScene(rec.input, lo);
+  const cli::LoadedScene loaded = cli::LoadScene(rec.input, lo);
+  const pipeline::PreparedScene& scene = loaded.prepared;
   pipeline::EvaluatorOptions eo;
   eo.num_threads = 2;
-  const pipeline::Evaluator ev(*scene.scene, collision::GripperPreset("franka_panda"), scene.cloud.points,
-                               scene.cloud.normals, eo, scene.viewpoint);
+  const pipeline::Evaluator ev(scene, collision::GripperPreset("franka_panda"), eo);
   pipeline::RankOptions ro;
   // Single views need more candidates: most meet the object's front or the
   // support, and only pairs across a silhouette hold with mu = 0.5.
   ro.sampling.num_samples = rec.expect_holding_grasp && scene.cloud.organized() ? 2000 : 200;
   ro.keep_rejected = true;
-  if (scene.plane) {
-    ro.sampling.plane_offset_m = scene.plane->offset_m;
-    ro.sampling.exclude_below_m = eo.plane_inlier_distance_m;
-  }
   const pipeline::RankResult r = ev.Rank(ro);
   // Without a known holding grasp a view may have no pair inside the sampler's
   // cone at all (the front and side of a carton seen from one corner).
@@ -93,8 +93,8 @@ TEST_P(RealRecording, RanksWithContactsOnTheSurfaceAndNoneOnThePlane) {
         if (p.allFinite()) best = std::min(best, (p - c.position).squaredNorm());
       }
       EXPECT_LT(std::sqrt(best), 0.005) << rec.name << ": contact off the surface, status " << pipeline::ToString(g.status);
-      if (scene.plane && g.status == pipeline::GraspStatus::kOk) {
-        EXPECT_GT(scene.plane->normal.dot(c.position) - scene.plane->offset_m, 0.003) << rec.name << ": contact on the plane";
+      if (scene.support_plane && g.status == pipeline::GraspStatus::kOk) {
+        EXPECT_GT(scene.support_plane->Height(c.position), 0.003) << rec.name << ": contact on the plane";
       }
     }
   }

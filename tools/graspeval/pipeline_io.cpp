@@ -98,36 +98,27 @@ Eigen::Vector3d ParseVector3(const std::string& text, const std::string& flag) {
 LoadedScene LoadScene(const SceneInput& input, const LoadOptions& options) {
   LoadedScene out;
   out.label = input.Label();
-  auto t = Clock::now();
+  const auto t = Clock::now();
   std::optional<Mesh> mesh;
-  bool has_normals = false;
+  Cloud cloud;
   try {
     if (!input.scene_name.empty()) {
-      pipeline::GeneratedScene g;
       try {
-        g = pipeline::MakeNamedScene(input.scene_name);
+        cloud = pipeline::MakeNamedScene(input.scene_name).cloud;
       } catch (const std::invalid_argument& e) {
         throw InputError(std::string("--scene: ") + e.what());
       }
-      out.cloud = std::move(g.cloud);
-      has_normals = true;
     } else if (!input.cloud.empty()) {
       RequireFile(input.cloud);
-      out.cloud = perception::ReadCloud(input.cloud);
-      has_normals = out.cloud.has_normals();
+      cloud = perception::ReadCloud(input.cloud);
     } else if (!input.depth.empty()) {
       RequireFile(input.depth);
       if (input.intrinsics.empty()) throw InputError(input.depth + ": a depth image needs --intrinsics");
       RequireFile(input.intrinsics);
-      out.cloud = perception::ReadDepthCloud(input.depth, input.intrinsics);
+      cloud = perception::ReadDepthCloud(input.depth, input.intrinsics);
     } else if (!input.mesh.empty()) {
       RequireFile(input.mesh);
       mesh = perception::ReadMesh(input.mesh);
-      perception::MeshSamplingOptions ms;
-      ms.num_points = options.mesh_sample_points;
-      ms.seed = options.seed;
-      out.cloud = perception::SampleMeshSurface(*mesh, ms);
-      has_normals = true;
     } else {
       throw InputError("no input: give --cloud, --depth with --intrinsics, --mesh or --scene");
     }
@@ -137,66 +128,15 @@ LoadedScene LoadScene(const SceneInput& input, const LoadOptions& options) {
     Rethrow(out.label, e);
   }
   out.read_s = Since(t);
-  // Only finite points matter past this point; an organized cloud keeps its layout for normals.
-  long finite = 0;
-  for (Eigen::Index i = 0; i < out.cloud.size(); ++i) finite += out.cloud.points.col(i).allFinite();
-  if (finite < 10) throw InputError(out.label + ": fewer than 10 valid points");
-  if (out.cloud.viewpoint) out.viewpoint = *out.cloud.viewpoint;
-
-  t = Clock::now();
-  if (!has_normals) {
-    try {
-      // kNN normals also on organized clouds: the image-space method leaves
-      // depth edges without normals, and those are the silhouette contacts of
-      // bottles and cans; then contour pixels get normals across the view ray.
-      perception::NormalOptions no;
-      no.method = perception::NormalMethod::kKnn;
-      no.k = 30;
-      if (out.cloud.organized()) no.viewpoint = out.viewpoint;
-      out.cloud = perception::WithNormals(out.cloud, no);
-      if (out.cloud.organized()) pipeline::CorrectContourNormals(&out.cloud, out.viewpoint);
-    } catch (const std::exception& e) {
-      Rethrow(out.label, e);
-    }
-  }
-  out.normals_s = Since(t);
-
-  t = Clock::now();
-  if (options.detect_plane && !mesh) {
-    perception::PlaneOptions po;
-    po.distance_threshold_m = options.plane_distance_m;
-    po.seed = options.seed;
-    const perception::PlaneResult plane = perception::DetectDominantPlane(out.cloud, po, out.viewpoint);
-    if (plane.found && static_cast<double>(plane.inliers.size()) >= options.plane_min_inlier_fraction * finite) {
-      // Objects stand on a support: the points off the plane lie on its free side.
-      long above = 0, below = 0;
-      for (Eigen::Index i = 0; i < out.cloud.size(); ++i) {
-        const Eigen::Vector3d p = out.cloud.points.col(i);
-        if (!p.allFinite()) continue;
-        const double d = plane.normal.dot(p) + plane.offset_m;
-        if (d > 2.0 * options.plane_distance_m) ++above;
-        else if (d < -2.0 * options.plane_distance_m) ++below;
-      }
-      if (above >= 30 && above >= 4 * below) {
-        collision::SupportPlane sp;
-        sp.normal = plane.normal.normalized();
-        sp.offset_m = -plane.offset_m / plane.normal.norm();
-        out.plane = sp;
-      }
-    }
-  }
-  out.plane_s = Since(t);
-
-  t = Clock::now();
-  collision::SceneOptions so;
-  so.support_plane = out.plane;
-  so.build_octree = false;
   try {
-    out.scene = mesh ? collision::Scene::FromMesh(*mesh, so) : collision::Scene::FromCloud(out.cloud, so);
+    out.prepared = mesh ? pipeline::PrepareScene(*mesh, options.prepare) : pipeline::PrepareScene(std::move(cloud), options.prepare);
   } catch (const std::invalid_argument& e) {
+    // The viewpoint is the one option a user gives here: name the flag.
+    const std::string what = e.what();
+    const std::string key = "PrepareOptions.viewpoint_B";
+    if (what.rfind(key, 0) == 0) throw InputError(out.label + ": --viewpoint" + what.substr(key.size()));
     Rethrow(out.label, e);
   }
-  out.scene_s = Since(t);
   return out;
 }
 
@@ -222,7 +162,7 @@ std::vector<Eigen::Matrix4d> ReadGraspPoses(const std::string& path) {
   if (!doc.contains("grasps")) throw InputError(Where(path, 0, "grasps") + ": missing");
   const nlohmann::json& grasps = doc["grasps"];
   if (!grasps.is_array()) throw InputError(Where(path, 0, "grasps") + ": expected an array");
-  static const char* kKeys[] = {"rank", "score", "status", "pose", "width_m", "contacts", "metrics"};
+  static const char* kKeys[] = {"rank", "score", "status", "pose", "width_m", "contacts", "metrics", "object"};
   std::vector<Eigen::Matrix4d> poses;
   for (size_t i = 0; i < grasps.size(); ++i) {
     const std::string field = "grasps[" + std::to_string(i) + "]";
@@ -320,6 +260,7 @@ nlohmann::json ResultJson(const pipeline::RankResult& result, const RunInfo& inf
     for (int r = 0; r < 4; ++r) pose.push_back(Vec(g.X_BG.row(r).transpose()));
     j["pose"] = pose;
     j["width_m"] = Num(g.width_m);
+    if (g.object >= 0) j["object"] = g.object;
     nlohmann::json contacts = nlohmann::json::array();
     for (const mechanics::Contact& c : g.contacts)
       contacts.push_back({{"position", Vec(c.position)}, {"inward_normal", Vec(c.inward_normal)}});
@@ -359,9 +300,12 @@ nlohmann::json ResultJson(const pipeline::RankResult& result, const RunInfo& inf
       {"collision_free", s.collision_free},
       {"scored", s.scored},
       {"holding", s.holding},
+      {"objects", s.objects},
+      {"objects_holding", s.objects_holding},
       {"status_counts", counts},
       {"timings_s",
-       {{"normals", info.normals_s}, {"sampling", s.sampling_s}, {"collision", s.collision_s}, {"solve", s.solve_s},
+       {{"read", info.read_s}, {"normals", info.prepare.normals_s}, {"plane", info.prepare.plane_s},
+        {"scene", info.prepare.scene_s}, {"sampling", s.sampling_s}, {"collision", s.collision_s}, {"solve", s.solve_s},
         {"total", s.total_s}}},
       {"input", info.input},
       {"gripper", info.gripper},
@@ -425,6 +369,10 @@ void AddPipelineFlags(CLI::App* sub, PipelineFlags* f, bool with_batch_hint) {
   sub->add_option("--gravity", f->gravity,
                   "Gravity x,y,z in m/s^2 in the cloud frame. Default: -9.81 times the detected support plane's up "
                   "normal, else 9.81 along +y (the camera's down axis)");
+  sub->add_option("--viewpoint", f->viewpoint,
+                  "Sensor position x,y,z in metres in the cloud frame (default: the PCD VIEWPOINT, else the origin, "
+                  "the camera centre of a camera-frame cloud). Normals face it and silhouette normals are turned "
+                  "across its rays; it must lie outside the scene");
   sub->add_option("--contact-model", f->contact_model,
                   "frictionless, point_friction, soft_finger or elliptic_soft_finger")->capture_default_str();
   sub->add_option("--friction-coefficient", f->friction_coefficient, "mu (dimensionless, >= 0)")->capture_default_str();
@@ -502,10 +450,12 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
   const pipeline::EvaluatorOptions options = EvaluatorOptionsFromFlags(flags);
   const collision::ParallelJawGripper gripper = LoadParallelJawGripper(flags.gripper);
   LoadOptions lo;
-  lo.seed = flags.seed;
-  LoadedScene scene = LoadScene(input, lo);
+  lo.prepare.seed = flags.seed;
+  if (!flags.viewpoint.empty()) lo.prepare.viewpoint_B = ParseVector3(flags.viewpoint, "--viewpoint");
+  const LoadedScene scene = LoadScene(input, lo);
+  const pipeline::PreparedScene& prepared = scene.prepared;
   const auto t_built = Clock::now();
-  pipeline::Evaluator evaluator(*scene.scene, gripper, scene.cloud.points, scene.cloud.normals, options, scene.viewpoint);
+  pipeline::Evaluator evaluator(prepared, gripper, options);
   const double setup_s = Since(t_built);
 
   ProgressBar bar(poses ? "evaluate" : "rank");
@@ -524,12 +474,10 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
     ro.seed = flags.seed;
     ro.top_k = flags.top_k;
     ro.keep_rejected = flags.keep_rejected;
-    ro.sampling.plane_offset_m = scene.plane ? scene.plane->offset_m : 0.0;
-    if (scene.plane) ro.sampling.exclude_below_m = options.plane_inlier_distance_m;
     out.result = evaluator.Rank(ro, progress);
   }
   bar.Finish();
-  out.result.summary.normals_s = scene.normals_s;
+  out.result.summary.normals_s = prepared.timings.normals_s;
   for (const auto& g : out.result.grasps)
     if (g.status == pipeline::GraspStatus::kOk) {
       out.best_score = g.score;
@@ -540,13 +488,14 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
   info.input = scene.label;
   info.gripper = flags.gripper;
   info.seed = flags.seed;
-  info.normals_s = scene.normals_s;
+  info.read_s = scene.read_s;
+  info.prepare = prepared.timings;
   const auto t_write = Clock::now();
   WriteFileAtomic(output, DumpJson(ResultJson(out.result, info), 1) + "\n");
   const int draw = flags.top_k > 0 ? std::min(flags.top_k, 5) : 5;   // more would hide the object
   try {
-    if (!flags.ply.empty()) pipeline::WriteGraspsPly(flags.ply, scene.cloud.points, evaluator.DrawGrasps(out.result.grasps, draw));
-    if (!flags.png.empty()) pipeline::WriteGraspsPng(flags.png, scene.cloud.points, evaluator.DrawGrasps(out.result.grasps, draw));
+    if (!flags.ply.empty()) pipeline::WriteGraspsPly(flags.ply, prepared.cloud.points, evaluator.DrawGrasps(out.result.grasps, draw));
+    if (!flags.png.empty()) pipeline::WriteGraspsPng(flags.png, prepared.cloud.points, evaluator.DrawGrasps(out.result.grasps, draw));
   } catch (const std::runtime_error& e) {
     throw InputError(e.what());
   }
@@ -563,10 +512,10 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
                   "  evaluation  %8.4f s wall, %d thread(s), %.0f candidates/s\n"
                   "  ranking     %8.4f s wall (sampling + evaluation + ordering), %.0f candidates/s\n"
                   "  write       %8.4f s\n  total       %8.4f s\n",
-                  scene.label.c_str(), static_cast<long>(scene.cloud.size()), scene.plane ? "found" : "none",
+                  scene.label.c_str(), static_cast<long>(prepared.cloud.size()), prepared.support_plane ? "found" : "none",
                   evaluator.num_object_clusters(), evaluator.gravity_mps2().x(), evaluator.gravity_mps2().y(),
-                  evaluator.gravity_mps2().z(), evaluator.max_grip_force_n(), scene.read_s, scene.normals_s, scene.plane_s,
-                  scene.scene_s, setup_s, s.sampling_s, s.collision_s, s.solve_s, s.evaluate_wall_s, s.num_threads,
+                  evaluator.gravity_mps2().z(), evaluator.max_grip_force_n(), scene.read_s, prepared.timings.normals_s, prepared.timings.plane_s,
+                  prepared.timings.scene_s, setup_s, s.sampling_s, s.collision_s, s.solve_s, s.evaluate_wall_s, s.num_threads,
                   s.evaluate_wall_s > 0 ? s.candidates / s.evaluate_wall_s : 0.0, s.total_s,
                   s.total_s > 0 ? s.candidates / s.total_s : 0.0, write_s, out.wall_s);
     std::string report = buf;

@@ -17,6 +17,7 @@
 #include "graspeval/collision/gripper.hpp"
 #include "graspeval/collision/scene.hpp"
 #include "graspeval/pipeline/evaluator.hpp"
+#include "graspeval/pipeline/prepare.hpp"
 
 namespace graspeval::cli {
 
@@ -30,32 +31,22 @@ struct SceneInput {
   std::string Label() const;   ///< the file or scene name, for messages
 };
 
-/// Settings of LoadScene.
+/// Settings of LoadScene: the scene preparation's (seed, viewpoint, plane).
 struct LoadOptions {
-  bool detect_plane = true;            ///< look for a support plane (table, floor)
-  double plane_distance_m = 0.01;      ///< RANSAC inlier distance
-  /// A detected plane is taken as the support only when at least this fraction
-  /// of the points are its inliers and the points off it lie on the sensor's
-  /// side (objects standing on it), so that a segmented object's own face is
-  /// not taken for a table.
-  double plane_min_inlier_fraction = 0.2;
-  int mesh_sample_points = 20000;      ///< surface samples of a mesh (the sampler's points)
-  std::uint64_t seed = 1;
+  pipeline::PrepareOptions prepare;
 };
 
-/// A scene ready for the Evaluator.
+/// An input read and prepared for the Evaluator.
 struct LoadedScene {
   std::string label;
-  Cloud cloud;                                   ///< points and outward normals in {B}
-  std::optional<collision::SupportPlane> plane;  ///< the support plane, when found
-  std::optional<collision::Scene> scene;         ///< always set by LoadScene
-  Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
-  double read_s = 0.0, normals_s = 0.0, plane_s = 0.0, scene_s = 0.0;
+  pipeline::PreparedScene prepared;
+  double read_s = 0.0;
 };
 
-/// Reads the input, estimates normals when the file has none, detects the
-/// support plane and builds the collision scene. Throws InputError on unreadable
-/// or malformed files and on an input with no usable point.
+/// Reads the input and prepares it (pipeline::PrepareScene: normals when the
+/// file has none, silhouette normals, support plane, collision scene). Throws
+/// InputError on unreadable or malformed files, an input with fewer than 10
+/// usable points and a viewpoint inside the scene.
 LoadedScene LoadScene(const SceneInput& input, const LoadOptions& options);
 
 /// Parses "x,y,z" (three finite numbers); InputError naming `flag` otherwise.
@@ -92,6 +83,7 @@ struct PipelineFlags {
   int threads = 1;
   double mass_kg = 0.5;
   std::string gravity;                       ///< "x,y,z" or empty (default from the plane)
+  std::string viewpoint;                     ///< "x,y,z" or empty (the cloud's, else the origin)
   std::string contact_model = "soft_finger";
   double friction_coefficient = 0.5;
   double torsional_friction_coefficient_m = 0.003;
@@ -144,7 +136,8 @@ struct RunInfo {
   std::string input;
   std::string gripper;
   std::uint64_t seed = 1;
-  double normals_s = 0.0;
+  double read_s = 0.0;
+  pipeline::PrepareTimings prepare;
 };
 
 /// The result document (DESIGN "Output"): grasps best first, rejected ones

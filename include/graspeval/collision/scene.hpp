@@ -27,6 +27,8 @@ namespace graspeval::collision {
 struct SupportPlane {
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< unit, towards free space
   double offset_m = 0.0;                              ///< d
+  /// Signed height of p_B above the plane, metres (negative below).
+  double Height(const Eigen::Vector3d& p_B) const { return normal.dot(p_B) - offset_m; }
 };
 
 struct SceneOptions {

@@ -50,6 +50,13 @@ struct NormalOptions {
   /// kOrganized: a pixel gets no normal when a neighbouring window's mean depth
   /// differs from its own by more than this fraction of its depth (depth edges).
   double max_depth_change_ratio = 0.02;
+  /// kOrganized: pixels whose window holds a depth edge (adjacent pixels
+  /// differing by more than max_depth_change_ratio) or an invalid pixel get the
+  /// PCA normal of the window pixels within 2 organized_window_px pixel pitches
+  /// of them in 3-D (the surface on their own side of the edge) instead of the
+  /// window sums, which would mix surfaces there or leave them without a
+  /// normal. Object silhouettes are such pixels.
+  bool organized_edge_normals = true;
   /// kOutward: neighbours of the orientation graph (>= 2).
   int orientation_graph_k = 10;
   /// Threads (OpenMP); 0 = the OpenMP default.

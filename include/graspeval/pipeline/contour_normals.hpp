@@ -1,4 +1,6 @@
-// Normals on occluding contours of a single view.
+// Normals on occluding contours of an organized single view (the organized
+// case of perception::CorrectSilhouetteNormals, which also handles unorganized
+// clouds).
 //
 // Where a smooth surface turns away from the sensor (the left and right edges of
 // a bottle seen from the front) its normal is perpendicular to the viewing ray:

@@ -42,6 +42,7 @@
 #include "graspeval/collision/scene.hpp"
 #include "graspeval/mechanics/contact.hpp"
 #include "graspeval/pipeline/pictures.hpp"
+#include "graspeval/pipeline/prepare.hpp"
 #include "graspeval/pipeline/results.hpp"
 #include "graspeval/pipeline/sampling.hpp"
 
@@ -105,11 +106,15 @@ struct EvaluatorOptions {
   void Validate() const;
 };
 
-/// Settings of one Rank() call.
+/// Settings of one Rank() call. The first point of each sampled pair is drawn
+/// object by object: every object cluster with at least
+/// Evaluator::kMinSampledObjectPoints points gets an equal share of the draws.
 struct RankOptions {
   /// Sampler settings. The Evaluator fills min_width_m and max_width_m from the
   /// gripper's opening range, viewpoint_B from its own, up_B from the support
-  /// plane and tcp_offset_m so that the contacts sit 3 mm inside the pads' tip
+  /// plane (and, when exclude_below_m is left at -infinity, plane_offset_m and
+  /// exclude_below_m from the plane and plane_inlier_distance_m, so table points
+  /// are never sampled) and tcp_offset_m so that the contacts sit 3 mm inside the pads' tip
   /// edge; when the viewpoint lies inside the object's bounding box (object-
   /// centred clouds, meshes) approaches are spread all round (at least 8). The
   /// other fields are used as given. The point index built with the Evaluator
@@ -131,6 +136,10 @@ struct RankSummary {
   /// solver ran (status ok, cannot_hold or solver_failed). scored <= collision_free.
   int scored = 0;
   int holding = 0;             ///< status ok: the grasp holds (ranked); holding <= scored
+  /// Object clusters that share the samples (Evaluator::num_objects()), and
+  /// those of them with at least one holding grasp among the candidates.
+  int objects = 0;
+  int objects_holding = 0;
   int status_counts[7] = {0, 0, 0, 0, 0, 0, 0};   ///< per GraspStatus, indexed by its value
   bool cancelled = false;      ///< the progress callback asked to stop
   int num_threads = 1;
@@ -167,6 +176,12 @@ class Evaluator {
   Evaluator(collision::Scene scene, collision::ParallelJawGripper gripper, PointsView points, NormalsView normals,
             const EvaluatorOptions& options = {}, const Eigen::Vector3d& viewpoint_B = Eigen::Vector3d::Zero());
 
+  /// The Evaluator of a prepared scene (PrepareScene()): its collision scene,
+  /// points, outward normals and viewpoint; options.plane_inlier_distance_m is
+  /// taken from the preparation's plane_band_m, so the sampler, the object
+  /// clusters and the collision scene share one plane band.
+  Evaluator(const PreparedScene& prepared, collision::ParallelJawGripper gripper, const EvaluatorOptions& options = {});
+
   /// Samples candidates, evaluates and ranks them.
   RankResult Rank(const RankOptions& options = {}, const ProgressCallback& progress = {}) const;
 
@@ -182,6 +197,8 @@ class Evaluator {
 
   /// The centre c for a contact at p_B (see the file comment).
   Eigen::Vector3d ObjectCenter(const Eigen::Vector3d& p_B) const;
+  /// The object cluster of the object point nearest p_B (-1 when none is within a cell).
+  int ObjectCluster(const Eigen::Vector3d& p_B) const;
 
   const EvaluatorOptions& options() const { return options_; }
   const collision::ParallelJawGripper& gripper() const { return gripper_; }
@@ -189,6 +206,10 @@ class Evaluator {
   Eigen::Vector3d gravity_mps2() const { return gravity_; }
   double max_grip_force_n() const { return max_grip_force_n_; }
   int num_object_clusters() const { return static_cast<int>(cluster_centroids_.size()); }
+  /// Object clusters of at least kMinSampledObjectPoints points: the objects
+  /// that share the samples and that RankSummary::objects counts.
+  int num_objects() const { return num_large_clusters_; }
+  static constexpr int kMinSampledObjectPoints = 50;
 
   /// The gripper's boxes at each ranked grasp (for pictures), at the contact width.
   std::vector<DrawnGrasp> DrawGrasps(const std::vector<GraspResult>& grasps, int max_count) const;
@@ -210,6 +231,9 @@ class Evaluator {
   double max_grip_force_n_ = 100.0;
   Eigen::Matrix3Xd object_points_;               // finite points off the support plane
   std::vector<int> cluster_of_point_;            // per object point
+  std::vector<int> cluster_of_input_;            // per input point (-1: table or not finite)
+  std::vector<char> large_cluster_;              // per cluster: at least kMinSampledObjectPoints points
+  int num_large_clusters_ = 0;
   std::vector<Eigen::Vector3d> cluster_centroids_;
   Eigen::Vector3d object_centroid_ = Eigen::Vector3d::Zero();
   std::shared_ptr<const internal::PointGrid> grid_;   // the object points

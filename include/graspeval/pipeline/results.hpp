@@ -49,6 +49,9 @@ struct GraspResult {
   double width_m = 0.0;       ///< finger opening at contact (from the contact search)
   std::vector<mechanics::Contact> contacts;   ///< in {B}, inward normals (from the contact search)
   GraspMetrics metrics;
+  /// The object cluster the grasp touches (the cluster of the object point
+  /// nearest its first contact; see Evaluator), -1 when none is near.
+  int object = -1;
 };
 
 /// The score of a grasp that holds (status ok):

@@ -101,7 +101,14 @@ class AntipodalSampler {
   /// and the direction to that viewpoint (see Sample()). Throws
   /// std::invalid_argument when the sizes differ or those fields are invalid.
   /// Cost: O(N log N) for N points.
-  AntipodalSampler(PointsView points, NormalsView normals, const SamplingOptions& index_options);
+  ///
+  /// `groups` (optional, one label a point: an object cluster >= 0, or -1)
+  /// shares the draws between objects: each pair's first point p is drawn from
+  /// a group picked uniformly among those with at least min_group_points
+  /// indexed points, so a small object in clutter gets as many candidates as
+  /// a large one; points labelled -1 are never p but may be the partner q.
+  AntipodalSampler(PointsView points, NormalsView normals, const SamplingOptions& index_options,
+                   const std::vector<int>* groups = nullptr, int min_group_points = 50);
 
   /// True when `options` has the index fields this sampler was built with
   /// (line_radius_m exactly; the plane fields within 1e-9).
@@ -115,6 +122,8 @@ class AntipodalSampler {
 
   /// Points the sampler may draw from (finite point and normal, off the plane band).
   int num_indexed() const;
+  /// Groups that share the draws (0 without groups, or when one group holds every point).
+  int num_groups() const;
 
   struct Index;
 

@@ -34,6 +34,10 @@ struct SceneOptions {
   double table_half_size_m = 0.25;   ///< the table is the square |x|, |y| <= this at z = 0
   double depth_noise_m = 0.0;        ///< standard deviation of Gaussian noise along each ray (>= 0)
   std::uint64_t seed = 1;            ///< seeds the noise
+  /// One view only: return the image-ordered cloud of views[0] (width x height
+  /// pixels, NaN points and normals where a ray hits nothing), as a depth
+  /// camera delivers it, instead of the hits alone.
+  bool organized = false;
 };
 
 /// A generated scene: the cloud in {B} (camera frame of views[0]) plus the facts
@@ -48,7 +52,7 @@ struct GeneratedScene {
   /// object_half_extents_m); for a cylinder column 2 is its axis.
   Eigen::Matrix3d object_axes_B;
   Eigen::Vector3d object_half_extents_m;   ///< box: half edge lengths; cylinder: (r, r, h/2)
-  std::vector<bool> on_object;       ///< per point: true on the object, false on the table
+  std::vector<bool> on_object;       ///< per point: true on the object, false on the table (and on no-hit pixels)
 };
 
 /// A box standing on the table, its edges along the world axes rotated by

@@ -1,0 +1,300 @@
+// Single views: silhouette normals on organized and unorganized clouds, the
+// scene preparation stage, and grasps across a segmented can's silhouettes.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <vector>
+
+#include "graspeval/collision/gripper.hpp"
+#include "graspeval/perception/normals.hpp"
+#include "graspeval/perception/preprocess.hpp"
+#include "graspeval/perception/silhouette.hpp"
+#include "graspeval/pipeline/evaluator.hpp"
+#include "graspeval/pipeline/prepare.hpp"
+#include "graspeval/pipeline/scenes.hpp"
+
+namespace graspeval::test {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// A Kinect-like camera 0.6 m from a can, 30 degrees above the table.
+pipeline::SceneCamera KinectCamera() {
+  pipeline::SceneCamera cam;
+  cam.eye_W = Eigen::Vector3d(0.0, -0.52, 0.36);
+  cam.target_W = Eigen::Vector3d(0.0, 0.0, 0.06);
+  cam.width_px = 640;
+  cam.height_px = 480;
+  cam.focal_px = 525.0;
+  return cam;
+}
+
+pipeline::GeneratedScene Can(bool organized, double noise_m = 0.0) {
+  pipeline::CylinderOnTableOptions o;
+  o.radius_m = 0.0365;  // 7.3 cm across: fits the Franka hand's 8 cm stroke
+  o.height_m = 0.12;
+  o.scene.views = {KinectCamera()};
+  o.scene.organized = organized;
+  o.scene.depth_noise_m = noise_m;
+  return pipeline::MakeCylinderOnTable(o);
+}
+
+// The object's points only, in a shuffled order, without normals: a segmented
+// object as a perception stack hands it over. `truth` receives the analytic
+// normals in the same order.
+Cloud Segmented(const pipeline::GeneratedScene& g, Eigen::Matrix3Xd* truth) {
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < g.cloud.size(); ++i)
+    if (g.on_object[static_cast<size_t>(i)] && g.cloud.points.col(i).allFinite()) keep.push_back(i);
+  std::mt19937 rng(7);
+  std::shuffle(keep.begin(), keep.end(), rng);
+  Cloud c;
+  c.points.resize(3, static_cast<Eigen::Index>(keep.size()));
+  truth->resize(3, static_cast<Eigen::Index>(keep.size()));
+  for (size_t j = 0; j < keep.size(); ++j) {
+    c.points.col(static_cast<Eigen::Index>(j)) = g.cloud.points.col(keep[j]);
+    truth->col(static_cast<Eigen::Index>(j)) = g.cloud.normals.col(keep[j]);
+  }
+  c.viewpoint = Eigen::Vector3d::Zero();
+  return c;
+}
+
+double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) / kDeg;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// Points on the can's wall whose true normal is within `band_deg` of
+// perpendicular to the viewing ray: the silhouettes.
+std::vector<Eigen::Index> SilhouettePoints(const Cloud& c, const Eigen::Matrix3Xd& truth,
+                                           const Eigen::Vector3d& up_B, double band_deg) {
+  std::vector<Eigen::Index> out;
+  for (Eigen::Index i = 0; i < c.size(); ++i) {
+    if (!c.points.col(i).allFinite() || !truth.col(i).allFinite()) continue;
+    if (std::abs(truth.col(i).dot(up_B)) > 0.5) continue;  // the lid
+    const Eigen::Vector3d ray = c.points.col(i).normalized();
+    if (std::abs(truth.col(i).dot(ray)) < std::sin(band_deg * kDeg)) out.push_back(i);
+  }
+  return out;
+}
+
+// Normals that lean towards the sensor by at least `lean_deg` (as one-sided
+// neighbourhoods give them at silhouettes): each truth normal turned towards
+// the viewpoint in the plane of it and its ray.
+Eigen::Matrix3Xd Leaning(const Cloud& c, const Eigen::Matrix3Xd& truth, double lean_deg) {
+  Eigen::Matrix3Xd out = truth;
+  for (Eigen::Index i = 0; i < c.size(); ++i) {
+    const Eigen::Vector3d ray = c.points.col(i).normalized(), n = truth.col(i);
+    const Eigen::Vector3d across = (n - n.dot(ray) * ray).normalized();
+    const double lean = std::asin(std::clamp(-n.dot(ray), -1.0, 1.0));
+    if (lean >= lean_deg * kDeg || !across.allFinite()) continue;
+    out.col(i) = std::cos(lean_deg * kDeg) * across - std::sin(lean_deg * kDeg) * ray;
+  }
+  return out;
+}
+
+TEST(SilhouetteNormals, UnorganizedCanSilhouettesTurnAcrossTheRay) {
+  const pipeline::GeneratedScene g = Can(false);
+  Eigen::Matrix3Xd truth;
+  Cloud can = Segmented(g, &truth);
+  can.normals = Leaning(can, truth, 45.0);
+  const Eigen::Matrix3Xd estimated = can.normals;
+  perception::SilhouetteOptions o;
+  o.max_lean_rad = 20 * kDeg;  // below every simulated lean, above the true ones at the silhouette
+  const perception::SilhouetteResult r =
+      perception::CorrectSilhouetteNormals(&can, Eigen::Vector3d::Zero(), o);
+  EXPECT_GT(r.corrected, 40);
+  // Every corrected normal is at an occluding contour (the wall's sides, or
+  // the lid's far rim, where the hidden back begins), leans exactly
+  // max_lean_rad and is closer to the truth.
+  const Eigen::Vector3d axis = g.object_axes_B.col(2);
+  long left = 0, right = 0;
+  for (Eigen::Index i = 0; i < can.size(); ++i) {
+    if (can.normals.col(i) == estimated.col(i)) continue;
+    const Eigen::Vector3d ray = can.points.col(i).normalized();
+    const Eigen::Vector3d local = can.points.col(i) - g.object_center_B;
+    const double radial = (local - local.dot(axis) * axis).norm();
+    if (std::abs(truth.col(i).dot(axis)) > 0.5) {
+      EXPECT_GT(radial, g.object_half_extents_m.x() - 0.006)
+          << "lid point " << i << " is not on the rim";
+      EXPECT_GT(local.dot(g.object_axes_B.col(1)), 0.0)
+          << "lid point " << i << " is not on the far rim";
+      continue;
+    }
+    EXPECT_LT(std::asin(-truth.col(i).dot(ray)), 30 * kDeg) << "point " << i << " is no silhouette";
+    EXPECT_NEAR(std::asin(-can.normals.col(i).dot(ray)), o.max_lean_rad, 1e-9);
+    EXPECT_LT(AngleDeg(can.normals.col(i), truth.col(i)), AngleDeg(estimated.col(i), truth.col(i)));
+    const double side = (can.points.col(i) - g.object_center_B).dot(g.object_axes_B.col(0));
+    left += side < 0;
+    right += side > 0;
+  }
+  EXPECT_GT(left, 15);
+  EXPECT_GT(right, 15);
+  // The foot (cut from the table) and the front keep their normals: their
+  // surface does not turn away from the sensor.
+  long kept = 0;
+  for (Eigen::Index i = 0; i < can.size(); ++i) {
+    const Eigen::Vector3d ray = can.points.col(i).normalized();
+    if (std::abs(truth.col(i).dot(axis)) > 0.5 || std::asin(-truth.col(i).dot(ray)) < 45 * kDeg)
+      continue;
+    ++kept;
+    EXPECT_EQ(can.normals.col(i), estimated.col(i)) << "point " << i;
+  }
+  EXPECT_GT(kept, 500);
+}
+
+TEST(SilhouetteNormals, UnorganizedBoxKeepsItsFaceNormals) {
+  pipeline::BoxOnTableOptions o;
+  o.half_extents_m = Eigen::Vector3d(0.03, 0.075, 0.05);
+  o.yaw_rad = 0.5;
+  o.scene.views = {KinectCamera()};
+  const pipeline::GeneratedScene g = pipeline::MakeBoxOnTable(o);
+  Eigen::Matrix3Xd truth;
+  Cloud box = perception::WithNormals(Segmented(g, &truth));
+  const Eigen::Matrix3Xd estimated = box.normals;
+  const perception::SilhouetteResult r =
+      perception::CorrectSilhouetteNormals(&box, Eigen::Vector3d::Zero());
+  EXPECT_GT(r.rim_points, 0);
+  // A face's interior (more than 1 cm from every edge) is left as estimated,
+  // and every corrected normal is perpendicular to its ray and still outward.
+  const Eigen::Matrix3d R = g.object_axes_B;
+  long interior = 0;
+  for (Eigen::Index i = 0; i < box.size(); ++i) {
+    const Eigen::Vector3d local = R.transpose() * (box.points.col(i) - g.object_center_B);
+    int near_edges = 0;
+    for (int a = 0; a < 3; ++a)
+      near_edges += std::abs(std::abs(local[a]) - o.half_extents_m[a]) < 0.01;
+    if (near_edges <= 1) {  // on a face, away from its edges
+      ++interior;
+      EXPECT_EQ(box.normals.col(i), estimated.col(i)) << "point " << i;
+    }
+    if (box.normals.col(i) != estimated.col(i)) {
+      EXPECT_NEAR(std::asin(-box.normals.col(i).dot(box.points.col(i).normalized())),
+                  perception::SilhouetteOptions().max_lean_rad, 1e-9);
+      EXPECT_GT(box.normals.col(i).dot(truth.col(i)), 0.0) << "point " << i;
+    }
+  }
+  EXPECT_GT(interior, 1000);
+}
+
+TEST(SilhouetteNormals, OrganizedFramesKeepDepthEdgePixels) {
+  const pipeline::GeneratedScene g = Can(true);
+  Cloud frame = g.cloud;
+  const Eigen::Matrix3Xd truth = frame.normals;
+  frame.normals.resize(3, 0);
+  perception::NormalOptions no;
+  no.method = perception::NormalMethod::kOrganized;
+  no.organized_edge_normals = false;
+  const perception::NormalResult without = perception::EstimateNormals(frame, no);
+  no.organized_edge_normals = true;
+  const perception::NormalResult with = perception::EstimateNormals(frame, no);
+  frame.normals = with.normals;
+  const std::vector<Eigen::Index> rim = SilhouettePoints(frame, truth, g.table_normal_B, 10.0);
+  ASSERT_GT(rim.size(), 20u);
+  long lost_without = 0, lost_with = 0;
+  for (Eigen::Index i : rim) {
+    lost_without += !without.normals.col(i).allFinite();
+    lost_with += !with.normals.col(i).allFinite();
+  }
+  EXPECT_GT(lost_without, static_cast<long>(rim.size() / 2))
+      << "the window sums leave silhouettes without normals";
+  EXPECT_LE(lost_with, static_cast<long>(rim.size() / 20));
+  perception::CorrectSilhouetteNormals(&frame, Eigen::Vector3d::Zero());
+  // Silhouette pixels end up within a few degrees of the truth, the rest too.
+  std::vector<double> err, err_all;
+  for (Eigen::Index i : rim)
+    if (frame.normals.col(i).allFinite())
+      err.push_back(AngleDeg(frame.normals.col(i), truth.col(i)));
+  for (Eigen::Index i = 0; i < frame.size(); ++i)
+    if (g.on_object[static_cast<size_t>(i)] && frame.normals.col(i).allFinite())
+      err_all.push_back(AngleDeg(frame.normals.col(i), truth.col(i)));
+  EXPECT_LT(Median(err), 10.0);
+  EXPECT_LT(Median(err_all), 1.0);
+}
+
+TEST(PrepareScene, FindsTheTableAndRefusesASegmentedObjectsFace) {
+  const pipeline::GeneratedScene g = Can(true);
+  Cloud frame = g.cloud;
+  frame.normals.resize(3, 0);
+  const pipeline::PreparedScene table = pipeline::PrepareScene(frame);
+  ASSERT_TRUE(table.support_plane.has_value());
+  EXPECT_GT(table.support_plane->normal.dot(g.table_normal_B), 0.999);
+  EXPECT_NEAR(table.support_plane->offset_m, g.table_offset_m, 0.003);
+  EXPECT_TRUE(table.single_view);
+  EXPECT_TRUE(table.normals_estimated);
+  EXPECT_GT(table.silhouette_corrected, 0);
+  ASSERT_TRUE(table.scene.has_value());
+  EXPECT_TRUE(table.scene->support_plane().has_value());
+
+  Eigen::Matrix3Xd truth;
+  const pipeline::PreparedScene can = pipeline::PrepareScene(Segmented(g, &truth));
+  EXPECT_FALSE(can.support_plane.has_value()) << "the can's lid is no table";
+  EXPECT_GT(can.silhouette_corrected, 0);
+}
+
+TEST(PrepareScene, RejectsAViewpointInsideTheSceneAndTooFewPoints) {
+  Eigen::Matrix3Xd truth;
+  const Cloud can = Segmented(Can(false), &truth);
+  pipeline::PrepareOptions o;
+  o.viewpoint_B = can.points.rowwise().mean();
+  try {
+    pipeline::PrepareScene(can, o);
+    FAIL() << "a viewpoint inside the can was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("viewpoint_B"), std::string::npos) << e.what();
+  }
+  Cloud few;
+  few.points = can.points.leftCols(9);
+  EXPECT_THROW(pipeline::PrepareScene(few), std::invalid_argument);
+  o.viewpoint_B = Eigen::Vector3d(0.0, 0.0, std::nan(""));
+  EXPECT_THROW(pipeline::PrepareScene(can, o), std::invalid_argument);
+}
+
+// Grasps that close across the can and hold on its true shape: the contact
+// line perpendicular to the can's axis (within 17 degrees) and a chord whose
+// true normals lie inside the mu = 0.5 cone, i.e. passing within
+// sin(atan 0.5) r = 0.447 r of the axis.
+int AcrossTheCan(const pipeline::RankResult& r, const pipeline::GeneratedScene& g) {
+  const double max_off_axis = std::sin(std::atan(0.5)) * g.object_half_extents_m.x();
+  const Eigen::Vector3d axis = g.object_axes_B.col(2), c = g.object_center_B;
+  int n = 0;
+  for (const pipeline::GraspResult& gr : r.grasps) {
+    if (gr.status != pipeline::GraspStatus::kOk || gr.contacts.size() != 2) continue;
+    const Eigen::Vector3d a = gr.contacts[0].position, b = gr.contacts[1].position;
+    const Eigen::Vector3d y = (b - a).normalized();
+    if (std::abs(y.dot(axis)) > 0.3) continue;
+    const Eigen::Vector3d mid = 0.5 * (a + b) - c;
+    const double off_axis = (mid - mid.dot(axis) * axis).norm();
+    n += off_axis < max_off_axis;
+  }
+  return n;
+}
+
+TEST(SingleView, SegmentedCanGetsGraspsAcrossItsSilhouettes) {
+  const pipeline::GeneratedScene g = Can(false, 0.001);
+  Eigen::Matrix3Xd truth;
+  const Cloud can = Segmented(g, &truth);
+  pipeline::EvaluatorOptions eo;
+  eo.num_threads = 2;
+  eo.gravity_mps2 = -9.81 * g.table_normal_B;
+  pipeline::RankOptions ro;
+  ro.sampling.num_samples = 500;
+  ro.top_k = 10;
+  const pipeline::Evaluator evaluator(pipeline::PrepareScene(can),
+                                      collision::GripperPreset("franka_panda"), eo);
+  const pipeline::RankResult r = evaluator.Rank(ro);
+  EXPECT_GE(AcrossTheCan(r, g), 3) << r.summary.BriefReport();
+  EXPECT_EQ(r.summary.objects, 1);
+  EXPECT_EQ(r.summary.objects_holding, 1);
+}
+
+}  // namespace
+}  // namespace graspeval::test
