@@ -1,5 +1,6 @@
 graspeval_add_library(perception
   SOURCES
+    completion.cpp
     depth.cpp
     file_util.cpp
     grid.cpp

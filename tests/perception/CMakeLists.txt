@@ -3,6 +3,10 @@ graspeval_add_test(perception_test
   SOURCES perception_test.cpp io_test.cpp
   LIBS graspeval::perception
   LABELS unit)
+graspeval_add_test(perception_completion_test
+  SOURCES completion_test.cpp
+  LIBS graspeval::perception
+  LABELS unit)
 graspeval_add_test(perception_realdata_test
   SOURCES realdata_test.cpp
   LIBS graspeval::perception

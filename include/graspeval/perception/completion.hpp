@@ -1,0 +1,229 @@
+// Shape completion of one object cluster seen from a single viewpoint.
+//
+// A single view shows only the side of an object facing the sensor. This stage
+// proposes the unseen (hidden) surface of ONE cluster, either from a fitted
+// primitive (cylinder, box, sphere) or by mirroring the observed points about a
+// symmetry plane checked against what the sensor saw (after Bohg et al. 2011,
+// "Mind the gap - robotic grasping under incomplete observation").
+//
+// Frames and units: everything in the cloud frame {B}, metres, radians. Input
+// normals point OUT of the object (towards the sensor, as EstimateNormals gives
+// them for a single view); generated normals are outward unit vectors too.
+// The result holds the generated hidden surface only, never the observed
+// points, so a caller can keep the two apart (observed vs inferred contacts).
+//
+// Errors: bad arguments (options, sizes, a non-finite viewpoint or support
+// plane) throw std::invalid_argument; a cluster that cannot be completed is a
+// result with shape kNone and a reason, never an exception.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "graspeval/cloud.hpp"
+#include "graspeval/perception/preprocess.hpp"
+
+namespace graspeval::perception {
+
+enum class CompletionMethod {
+  kNone,       ///< no completion (the result is kNone, reason "completion disabled")
+  kPrimitive,  ///< the best of cylinder, box and sphere that passes the acceptance tests
+  kSymmetry,   ///< mirror about the best visibility-consistent plane
+  kAuto,       ///< kPrimitive when one fits, else kSymmetry, else nothing
+};
+
+enum class CompletionShape {
+  kNone,      ///< nothing generated; CompletionResult::reason says why
+  kCylinder,  ///< center_m, axis, radius_m, length_m
+  kBox,       ///< center_m, rotation, extent_m
+  kSphere,    ///< center_m, radius_m
+  kMirror,    ///< mirror_normal, mirror_offset_m
+};
+
+/// "none", "cylinder", "box", "sphere", "mirror".
+const char* ToString(CompletionShape shape);
+/// "none", "primitive", "symmetry", "auto".
+const char* ToString(CompletionMethod method);
+
+/// The surface the object stands on, in {B}: the plane normal . p + offset_m = 0
+/// with `normal` pointing to the free side (up, towards the sensor), the same
+/// convention as PlaneResult. `normal` need not be unit length (it is
+/// normalised, offset_m scaled with it) but must be finite and non-zero.
+struct SupportPlane {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  double offset_m = 0.0;
+
+  /// From DetectDominantPlane's result (which must have found a plane).
+  static SupportPlane FromPlaneResult(const PlaneResult& plane);
+};
+
+struct CompletionOptions {
+  CompletionMethod method = CompletionMethod::kAuto;
+
+  // --- shared --------------------------------------------------------------
+  /// A point belongs to a fitted surface when it is within this distance of it,
+  /// metres (> 0). Also the RANSAC threshold. About 3 sensor noise sigmas.
+  double inlier_distance_m = 0.003;
+  /// A primitive is accepted when it explains at least this share of the usable
+  /// points, in (0, 1].
+  double min_inlier_fraction = 0.8;
+  /// ... and the RMS distance of the explained points to it is at most this,
+  /// metres (> 0).
+  double max_rms_m = 0.002;
+  /// Fewer usable points (finite point and normal) than this: refused (>= 10).
+  int min_points = 100;
+  /// Spacing of the generated primitive surface points, metres (> 0).
+  double point_spacing_m = 0.003;
+  /// Seed of every random choice (subsets, RANSAC samples). The same input,
+  /// options and seed give the same result, bit for bit.
+  std::uint64_t seed = 1;
+  /// A cluster with at least this share of its points within inlier_distance_m
+  /// of its least-squares plane is a thin sheet and refused, in (0, 1]: a flat
+  /// patch says nothing about what is behind it.
+  double sheet_fraction = 0.95;
+  /// A generated point whose outward normal faces the sensor is still emitted
+  /// when no observed point lies within this distance (the part was occluded
+  /// or out of view), metres (> 0). Back-facing points are always emitted.
+  double occlusion_gap_m = 0.01;
+
+  // --- primitives ----------------------------------------------------------
+  /// RANSAC runs on a seeded random subset of at most this many points (>= 50);
+  /// acceptance is judged on all points.
+  int max_fit_points = 600;
+  /// RANSAC hypotheses per model, at most (>= 1). RANSAC stops earlier once
+  /// the best model is found with probability 0.999.
+  int max_iterations = 100;
+  /// Weight of the normal's angular distance (radians) against the point
+  /// distance (metres) in the cylinder RANSAC, in [0, 1). (Sphere and box
+  /// faces are sampled on points alone; normals enter their acceptance.)
+  double normal_distance_weight = 0.02;
+  /// A point counts for a surface only when its normal is within this angle of
+  /// the surface's outward normal, radians in (0, pi/2].
+  double max_normal_angle_rad = 1.0;
+  /// Cylinder and sphere radius limits, metres (0 < min < max).
+  double min_radius_m = 0.005;
+  double max_radius_m = 0.15;
+  /// With a support plane: a cylinder axis within this angle of the plane
+  /// normal stands (its bottom is put on the plane), within this angle of the
+  /// plane lies; otherwise the cylinder is rejected. Box faces must be within
+  /// it of the plane too. Also the tolerance of the box's perpendicular faces.
+  /// Radians in (0, pi/4].
+  double max_axis_angle_rad = 0.1745;
+  /// A box face counts as observed when it holds at least this share of the
+  /// points, in (0, 1). A box needs two observed faces.
+  double min_face_fraction = 0.05;
+
+  // --- symmetry ------------------------------------------------------------
+  /// Plane orientations tried over 180 degrees about the support normal (>= 1).
+  /// Without a support plane only the plane perpendicular to the mean view ray
+  /// is tried.
+  int symmetry_orientations = 12;
+  /// Step of the plane offsets tried, metres (> 0); the offsets span the
+  /// observed points' 2nd to 98th percentile along the plane normal.
+  double symmetry_offset_step_m = 0.003;
+  /// Angular bin of the virtual range image, radians (>= 0; 0 = about two
+  /// point spacings, from the observed density).
+  double visibility_bin_rad = 0.0;
+  /// A mirrored point more than this in front of the observed surface in its
+  /// bin (closer to the sensor) is in seen free space, metres (> 0).
+  double visibility_tolerance_m = 0.005;
+  /// A plane is accepted when at most this share of the mirrored points is in
+  /// seen free space (in front of the surface, or outside the observed
+  /// silhouette), in [0, 1).
+  double max_violation_fraction = 0.05;
+  /// ... and at least this share lands behind the observed surface (the part
+  /// that completes anything), in (0, 1].
+  double min_behind_fraction = 0.1;
+  /// Candidate planes are scored on a seeded random subset of at most this many
+  /// points (>= 50); the chosen one is checked again on all points.
+  int max_score_points = 1000;
+
+  /// Throws std::invalid_argument naming the first bad field.
+  void Validate() const;
+};
+
+struct CompletionResult {
+  CompletionShape shape = CompletionShape::kNone;
+  /// Generated hidden surface, {B}, metres (3 x M; M = 0 when kNone). Only
+  /// parts whose outward normal faces away from the viewpoint, or that face
+  /// it but have no observed point within occlusion_gap_m, and never below
+  /// the support plane. Surface resting on the support plane (a standing
+  /// object's bottom) is left out: it touches the table and cannot be grasped.
+  Eigen::Matrix3Xd points;
+  /// Outward unit normals of `points` (analytic for primitives, mirrored
+  /// input normals for kMirror).
+  Eigen::Matrix3Xd normals;
+
+  /// Share of the usable points the shape explains (kMirror: share of the
+  /// mirrored points not in seen free space). NaN when kNone.
+  double inlier_fraction = std::numeric_limits<double>::quiet_NaN();
+  /// RMS distance of the explained points to the primitive, metres (NaN for
+  /// kMirror and kNone).
+  double rms_m = std::numeric_limits<double>::quiet_NaN();
+  /// Usable input points (finite point and normal, within 1e9 m).
+  Eigen::Index num_used = 0;
+
+  /// Cylinder: midpoint of the axis segment; box: centre; sphere: centre.
+  Eigen::Vector3d center_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  /// Cylinder axis, unit (pointing up, away from the support plane, when standing).
+  Eigen::Vector3d axis = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  double radius_m = std::numeric_limits<double>::quiet_NaN();  ///< cylinder, sphere
+  double length_m = std::numeric_limits<double>::quiet_NaN();  ///< cylinder height along the axis
+  /// Box: R_BO, columns are the box's axes in {B} (right-handed; with a support
+  /// plane one column is its normal).
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  /// Box: full edge lengths along rotation's columns, metres.
+  Eigen::Vector3d extent_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  /// Mirror plane mirror_normal . p + mirror_offset_m = 0 (unit normal).
+  Eigen::Vector3d mirror_normal = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  double mirror_offset_m = std::numeric_limits<double>::quiet_NaN();
+  /// kMirror: shares of the mirrored points in seen free space and behind the
+  /// observed surface.
+  double violation_fraction = std::numeric_limits<double>::quiet_NaN();
+  double behind_fraction = std::numeric_limits<double>::quiet_NaN();
+
+  /// Why nothing was generated (kNone); for kAuto falling back to symmetry,
+  /// why no primitive was accepted. Empty when a primitive was accepted.
+  std::string reason;
+};
+
+/// Completes one object cluster. `points` and `normals` are 3 x N (same N);
+/// columns with a non-finite point or normal, or a coordinate beyond 1e9 m,
+/// are left out. `viewpoint_B` is the sensor origin. With `support` the object
+/// is taken to rest on that plane: cylinders stand or lie on it, boxes sit on a
+/// face, mirror planes are perpendicular to it, and nothing is generated below it.
+///
+/// Refusals (shape kNone with a reason): method kNone; fewer than min_points
+/// usable points; a thin sheet (sheet_fraction); no primitive or mirror plane
+/// passing its acceptance tests.
+///
+/// Cost: about O(N) per RANSAC hypothesis on at most max_fit_points points plus
+/// O(N) per candidate mirror plane on at most max_score_points; typically a few
+/// milliseconds for 5-10k points. Thread-safe (no shared state).
+CompletionResult CompleteCluster(PointsView points, NormalsView normals, const Eigen::Vector3d& viewpoint_B,
+                                 const std::optional<SupportPlane>& support, const CompletionOptions& options = {});
+
+/// The visibility score of one mirror plane, as CompleteCluster's symmetry
+/// method computes it on all usable points (exposed for tests and tuning).
+struct MirrorScore {
+  Eigen::Index num_points = 0;      ///< usable (mirrored) points
+  Eigen::Index num_violations = 0;  ///< in front of the observed surface or outside its silhouette
+  Eigen::Index num_behind = 0;      ///< more than visibility_tolerance_m behind the observed surface
+  double violation_fraction = 0.0;
+  double behind_fraction = 0.0;
+  double mean_behind_depth_m = 0.0;  ///< mean over all mirrored points of max(0, depth behind)
+  bool accepted = false;  ///< violation_fraction <= max_violation_fraction && behind_fraction >= min_behind_fraction
+};
+
+/// Scores mirroring the cluster about plane_normal . p + plane_offset_m = 0
+/// (plane_normal non-zero; it is normalised) against the virtual range image
+/// of the observed points seen from viewpoint_B.
+MirrorScore ScoreMirrorPlane(PointsView points, NormalsView normals, const Eigen::Vector3d& viewpoint_B,
+                             const Eigen::Vector3d& plane_normal, double plane_offset_m,
+                             const CompletionOptions& options = {});
+
+}  // namespace graspeval::perception

@@ -1,0 +1,1104 @@
+// Shape completion of one single-view cluster: primitives fitted with PCL's
+// sample consensus models, or a mirror plane scored against a virtual range
+// image of the observed points.
+#include "graspeval/perception/completion.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <numeric>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/ransac.h>
+#include <pcl/sample_consensus/sac_model_cylinder.h>
+#include <pcl/sample_consensus/sac_model_plane.h>
+#include <pcl/sample_consensus/sac_model_sphere.h>
+
+#include "perception/grid.hpp"  // UsablePoint
+
+namespace graspeval::perception {
+
+const char* ToString(CompletionShape shape) {
+  switch (shape) {
+    case CompletionShape::kNone: return "none";
+    case CompletionShape::kCylinder: return "cylinder";
+    case CompletionShape::kBox: return "box";
+    case CompletionShape::kSphere: return "sphere";
+    case CompletionShape::kMirror: return "mirror";
+  }
+  return "unknown";
+}
+
+const char* ToString(CompletionMethod method) {
+  switch (method) {
+    case CompletionMethod::kNone: return "none";
+    case CompletionMethod::kPrimitive: return "primitive";
+    case CompletionMethod::kSymmetry: return "symmetry";
+    case CompletionMethod::kAuto: return "auto";
+  }
+  return "unknown";
+}
+
+SupportPlane SupportPlane::FromPlaneResult(const PlaneResult& plane) {
+  if (!plane.found) throw std::invalid_argument("SupportPlane::FromPlaneResult: the plane was not found");
+  return SupportPlane{plane.normal, plane.offset_m};
+}
+
+void CompletionOptions::Validate() const {
+  auto bad = [](const char* field, const std::string& what) {
+    throw std::invalid_argument(std::string("CompletionOptions: field '") + field + "': " + what);
+  };
+  auto positive = [&](double v, const char* field) {
+    if (!(v > 0) || !std::isfinite(v)) bad(field, "must be finite and > 0");
+  };
+  auto fraction = [&](double v, const char* field) {  // (0, 1]
+    if (!(v > 0 && v <= 1)) bad(field, "must be in (0, 1]");
+  };
+  switch (method) {
+    case CompletionMethod::kNone:
+    case CompletionMethod::kPrimitive:
+    case CompletionMethod::kSymmetry:
+    case CompletionMethod::kAuto: break;
+    default: bad("method", "unknown value");
+  }
+  positive(inlier_distance_m, "inlier_distance_m");
+  fraction(min_inlier_fraction, "min_inlier_fraction");
+  positive(max_rms_m, "max_rms_m");
+  if (min_points < 10) bad("min_points", "must be >= 10");
+  positive(point_spacing_m, "point_spacing_m");
+  fraction(sheet_fraction, "sheet_fraction");
+  positive(occlusion_gap_m, "occlusion_gap_m");
+  if (max_fit_points < 50) bad("max_fit_points", "must be >= 50");
+  if (max_iterations < 1) bad("max_iterations", "must be >= 1");
+  if (!(normal_distance_weight >= 0 && normal_distance_weight < 1)) bad("normal_distance_weight", "must be in [0, 1)");
+  if (!(max_normal_angle_rad > 0 && max_normal_angle_rad <= M_PI / 2)) bad("max_normal_angle_rad", "must be in (0, pi/2]");
+  positive(min_radius_m, "min_radius_m");
+  positive(max_radius_m, "max_radius_m");
+  if (!(max_radius_m > min_radius_m)) bad("max_radius_m", "must be > min_radius_m");
+  if (!(max_axis_angle_rad > 0 && max_axis_angle_rad <= M_PI / 4)) bad("max_axis_angle_rad", "must be in (0, pi/4]");
+  if (!(min_face_fraction > 0 && min_face_fraction < 1)) bad("min_face_fraction", "must be in (0, 1)");
+  if (symmetry_orientations < 1) bad("symmetry_orientations", "must be >= 1");
+  positive(symmetry_offset_step_m, "symmetry_offset_step_m");
+  if (!(visibility_bin_rad >= 0) || !std::isfinite(visibility_bin_rad)) bad("visibility_bin_rad", "must be finite and >= 0");
+  positive(visibility_tolerance_m, "visibility_tolerance_m");
+  if (!(max_violation_fraction >= 0 && max_violation_fraction < 1)) bad("max_violation_fraction", "must be in [0, 1)");
+  fraction(min_behind_fraction, "min_behind_fraction");
+  if (max_score_points < 50) bad("max_score_points", "must be >= 50");
+}
+
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+
+// Independent 32-bit seeds per stage from the one user seed (splitmix64), so a
+// stage's draws do not depend on how many numbers another stage took.
+std::uint32_t StageSeed(std::uint64_t seed, std::uint64_t stage) {
+  std::uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (stage + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return std::uint32_t((z ^ (z >> 31)) & 0xffffffffULL);
+}
+
+// `count` distinct indices of [0, n) drawn with `seed`, ascending; all when n <= count.
+// Plain modulo of mt19937 rather than a std distribution: the same draws with
+// every standard library.
+std::vector<int> Subset(int n, int count, std::uint32_t seed) {
+  std::vector<int> idx(static_cast<std::size_t>(n));
+  std::iota(idx.begin(), idx.end(), 0);
+  if (n <= count) return idx;
+  std::mt19937 rng(seed);
+  for (int i = 0; i < count; ++i) std::swap(idx[std::size_t(i)], idx[std::size_t(i + int(rng() % std::uint32_t(n - i)))]);
+  idx.resize(std::size_t(count));
+  std::sort(idx.begin(), idx.end());
+  return idx;
+}
+
+std::string Fmt(double v, int precision = 3) {
+  std::ostringstream s;
+  s.precision(precision);
+  s << v;
+  return s.str();
+}
+
+// Any unit vector perpendicular to unit d.
+Vec3 Perpendicular(const Vec3& d) {
+  const Vec3 e = std::abs(d.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  return d.cross(e).normalized();
+}
+
+struct Support {
+  Vec3 up;        // unit, free side
+  double offset;  // up . p + offset = 0
+  double Height(const Vec3& p) const { return up.dot(p) + offset; }
+};
+
+// The usable part of the input.
+struct Cluster {
+  Eigen::Matrix3Xd p, n;  // points and unit outward normals
+  Vec3 centroid = Vec3::Zero();
+  Vec3 viewpoint = Vec3::Zero();
+  std::optional<Support> support;
+  int size() const { return int(p.cols()); }
+};
+
+Cluster MakeCluster(PointsView points, NormalsView normals, const Vec3& viewpoint,
+                    const std::optional<SupportPlane>& support, const char* caller) {
+  if (normals.cols() != points.cols())
+    throw std::invalid_argument(std::string(caller) + ": normals have " + std::to_string(normals.cols()) +
+                                " columns, points " + std::to_string(points.cols()));
+  if (!viewpoint.allFinite()) throw std::invalid_argument(std::string(caller) + ": viewpoint_B is not finite");
+  Cluster c;
+  c.viewpoint = viewpoint;
+  if (support) {
+    const double len = support->normal.norm();
+    if (!support->normal.allFinite() || !std::isfinite(support->offset_m) || !(len > 1e-12))
+      throw std::invalid_argument(std::string(caller) + ": support plane must have a finite non-zero normal and a finite offset");
+    c.support = Support{support->normal / len, support->offset_m / len};
+  }
+  std::vector<int> use;
+  use.reserve(std::size_t(points.cols()));
+  for (Eigen::Index i = 0; i < points.cols(); ++i) {
+    const double len = normals.col(i).norm();
+    if (internal::UsablePoint(points.col(i)) && std::isfinite(len) && len > 1e-9) use.push_back(int(i));
+  }
+  c.p.resize(3, Eigen::Index(use.size()));
+  c.n.resize(3, Eigen::Index(use.size()));
+  for (std::size_t j = 0; j < use.size(); ++j) {
+    c.p.col(Eigen::Index(j)) = points.col(use[j]);
+    c.n.col(Eigen::Index(j)) = normals.col(use[j]).normalized();
+  }
+  if (!use.empty()) c.centroid = c.p.rowwise().mean();
+  return c;
+}
+
+// Exact "is an observed point within radius_m of q" on a grid of cells of that
+// size, sorted by cell key. Keys wrap modulo 2^21 cells per axis: distant cells
+// may share a key, which only adds candidates (distances are checked), so
+// clusters of any extent stay exact.
+class NearObserved {
+ public:
+  NearObserved(const Eigen::Matrix3Xd& p, double radius_m) : r_(radius_m) {
+    origin_ = p.cols() > 0 ? Vec3(p.rowwise().minCoeff()) : Vec3::Zero();
+    std::vector<std::pair<std::uint64_t, int>> order(static_cast<std::size_t>(p.cols()));
+    for (Eigen::Index i = 0; i < p.cols(); ++i) order[std::size_t(i)] = {Key(Cell(p.col(i))), int(i)};
+    std::sort(order.begin(), order.end());
+    keys_.reserve(order.size());
+    for (std::size_t j = 0; j < order.size(); ++j) {
+      if (j == 0 || order[j].first != order[j - 1].first) {
+        keys_.push_back(order[j].first);
+        start_.push_back(int(j));
+      }
+      pts_.push_back(p.col(order[j].second));
+    }
+    start_.push_back(int(order.size()));
+  }
+
+  bool Any(const Vec3& q) const {
+    const Eigen::Array3d c = Cell(q);
+    const double r2 = r_ * r_;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const std::uint64_t key = Key(c + Eigen::Array3d(dx, dy, dz));
+          const auto it = std::lower_bound(keys_.begin(), keys_.end(), key);
+          if (it == keys_.end() || *it != key) continue;
+          const std::size_t k = std::size_t(it - keys_.begin());
+          for (int j = start_[k]; j < start_[k + 1]; ++j)
+            if ((pts_[std::size_t(j)] - q).squaredNorm() <= r2) return true;
+        }
+    return false;
+  }
+
+ private:
+  Eigen::Array3d Cell(const Vec3& x) const { return ((x - origin_) / r_).array().floor(); }
+  static std::uint64_t Key(const Eigen::Array3d& c) {
+    constexpr std::uint64_t kMask = (1u << 21) - 1;
+    auto wrap = [](double v) { return std::uint64_t(std::int64_t(std::clamp(v, -4e18, 4e18))) & kMask; };
+    return (wrap(c.x()) << 42) | (wrap(c.y()) << 21) | wrap(c.z());
+  }
+
+  double r_;
+  Vec3 origin_;
+  std::vector<std::uint64_t> keys_;
+  std::vector<int> start_;
+  std::vector<Vec3> pts_;
+};
+
+// Collects generated surface points, keeping the hidden ones (see
+// CompletionResult::points).
+class HiddenSurface {
+ public:
+  HiddenSurface(const Cluster& c, const NearObserved& near, const CompletionOptions& o)
+      : c_(c), near_(near), o_(o), cos_rest_(std::cos(o.max_normal_angle_rad)) {}
+
+  void Offer(const Vec3& p, const Vec3& n) {
+    if (c_.support) {
+      const double h = c_.support->Height(p);
+      if (h < -1e-9) return;
+      // Resting on the support: touching the table, never reachable.
+      if (h < o_.inlier_distance_m && n.dot(c_.support->up) < -cos_rest_) return;
+    }
+    // Facing the sensor: seen unless occluded or out of view, which shows as
+    // no observed point nearby.
+    if (n.dot(c_.viewpoint - p) >= 0 && near_.Any(p)) return;
+    pts_.push_back(p);
+    nrm_.push_back(n);
+  }
+
+  void MoveTo(CompletionResult* r) {
+    r->points.resize(3, Eigen::Index(pts_.size()));
+    r->normals.resize(3, Eigen::Index(pts_.size()));
+    for (std::size_t i = 0; i < pts_.size(); ++i) {
+      r->points.col(Eigen::Index(i)) = pts_[i];
+      r->normals.col(Eigen::Index(i)) = nrm_[i];
+    }
+  }
+
+ private:
+  const Cluster& c_;
+  const NearObserved& near_;
+  const CompletionOptions& o_;
+  double cos_rest_;
+  std::vector<Vec3> pts_, nrm_;
+};
+
+// ---------------------------------------------------------------------------
+// PCL plumbing.
+
+using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
+using PclNormals = pcl::PointCloud<pcl::Normal>;
+
+// PCL's models seed their sample generator with a constant (or the clock); this
+// exposes the generator so each fit draws from the caller's seed.
+template <class Model>
+class Seeded : public Model {
+ public:
+  using Model::Model;
+  void Seed(std::uint32_t seed) { this->rng_alg_.seed(seed); }
+
+ private:
+  // PCL's own checks report every degenerate sample on its console; this
+  // rejects the same samples (and coincident points, flat sphere samples)
+  // quietly, so PCL's checks downstream never fire.
+  bool isSampleGood(const pcl::Indices& samples) const override {
+    if (samples.size() != this->sample_size_) return false;
+    const auto& cloud = *this->input_;
+    auto p = [&](std::size_t k) { return Eigen::Vector3f(cloud[std::size_t(samples[k])].getVector3fMap()); };
+    for (std::size_t a = 0; a < samples.size(); ++a)
+      for (std::size_t b = a + 1; b < samples.size(); ++b)
+        if ((p(a) - p(b)).cwiseAbs().maxCoeff() <= 1e-6f) return false;
+    if (samples.size() >= 3 && (p(1) - p(0)).cross(p(2) - p(0)).stableNorm() < 1e-5f) return false;
+    if (samples.size() >= 4 && std::abs((p(3) - p(0)).dot((p(1) - p(0)).cross(p(2) - p(0)))) < 1e-9f) return false;
+    return true;
+  }
+};
+
+// Points (relative to the centroid, for single-precision headroom) and normals
+// of the cluster columns `idx`.
+struct PclSet {
+  PclCloud::Ptr cloud{new PclCloud};
+  PclNormals::Ptr normals{new PclNormals};
+};
+
+PclSet MakePclSet(const Cluster& c, const std::vector<int>& idx) {
+  PclSet s;
+  s.cloud->resize(idx.size());
+  s.normals->resize(idx.size());
+  for (std::size_t j = 0; j < idx.size(); ++j) {
+    (*s.cloud)[j].getVector3fMap() = (c.p.col(idx[j]) - c.centroid).cast<float>();
+    const Eigen::Vector3f n = c.n.col(idx[j]).cast<float>();
+    (*s.normals)[j].normal_x = n.x();
+    (*s.normals)[j].normal_y = n.y();
+    (*s.normals)[j].normal_z = n.z();
+    (*s.normals)[j].curvature = 0.f;
+  }
+  return s;
+}
+
+// RANSAC then PCL's least-squares refinement on the RANSAC inliers. False when
+// no model was found.
+bool RunRansac(const pcl::SampleConsensusModel<pcl::PointXYZ>::Ptr& model, const CompletionOptions& o,
+               Eigen::VectorXf* coefficients) {
+  pcl::RandomSampleConsensus<pcl::PointXYZ> sac(model, o.inlier_distance_m);
+  sac.setMaxIterations(o.max_iterations);
+  sac.setProbability(0.999);
+  if (!sac.computeModel()) return false;
+  pcl::Indices inliers;
+  sac.getInliers(inliers);
+  sac.getModelCoefficients(*coefficients);
+  if (inliers.size() <= model->getSampleSize()) return false;
+  Eigen::VectorXf refined;
+  model->optimizeModelCoefficients(inliers, *coefficients, refined);
+  if (refined.size() == coefficients->size() && refined.allFinite()) *coefficients = refined;
+  return coefficients->allFinite();
+}
+
+struct Fit {
+  bool ok = false;
+  std::string why;  // when !ok
+  CompletionResult result;
+};
+
+Fit Fail(std::string why) {
+  Fit f;
+  f.why = std::move(why);
+  return f;
+}
+
+// Common acceptance by explained share and residual.
+bool Acceptable(const char* shape, double fraction, double rms, const CompletionOptions& o, std::string* why) {
+  if (!(fraction >= o.min_inlier_fraction)) {
+    *why = std::string(shape) + ": explains " + Fmt(fraction) + " of the points < min_inlier_fraction " + Fmt(o.min_inlier_fraction);
+    return false;
+  }
+  if (!(rms <= o.max_rms_m)) {
+    *why = std::string(shape) + ": rms " + Fmt(rms * 1e3) + " mm > max_rms_m " + Fmt(o.max_rms_m * 1e3) + " mm";
+    return false;
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+// Cylinder.
+
+Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near, const CompletionOptions& o) {
+  using Model = Seeded<pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal>>;
+  auto model = std::make_shared<Model>(s.cloud);
+  model->setInputNormals(s.normals);
+  model->setNormalDistanceWeight(o.normal_distance_weight);
+  model->setRadiusLimits(o.min_radius_m, o.max_radius_m);
+  model->Seed(StageSeed(o.seed, 1));
+  Eigen::VectorXf coef;
+  if (!RunRansac(model, o, &coef)) return Fail("cylinder: RANSAC found no model");
+  const Vec3 a = coef.head<3>().cast<double>() + c.centroid;
+  Vec3 d = coef.segment<3>(3).cast<double>().normalized();
+  const double r = double(coef[6]);
+  if (!(r >= o.min_radius_m && r <= o.max_radius_m)) return Fail("cylinder: radius " + Fmt(r) + " m outside the limits");
+
+  bool standing = false;
+  if (c.support) {
+    const double along = d.dot(c.support->up);
+    if (std::abs(along) >= std::cos(o.max_axis_angle_rad)) {
+      standing = true;
+      if (along < 0) d = -d;
+    } else if (std::abs(along) > std::sin(o.max_axis_angle_rad)) {
+      return Fail("cylinder: axis " + Fmt(std::acos(std::min(1.0, std::abs(along))) * 180 / M_PI) +
+                  " deg from the support normal: neither standing nor lying");
+    }
+  }
+
+  // Assign every point to the side, a cap candidate, or nothing.
+  const double tol = o.inlier_distance_m, cos_max = std::cos(o.max_normal_angle_rad);
+  const int n = c.size();
+  std::vector<double> t(static_cast<std::size_t>(n));
+  std::vector<signed char> part(std::size_t(n), 0);  // 1 side, 2 top candidate, 3 bottom candidate
+  std::vector<double> side_t;
+  double sum_sq = 0;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 q = c.p.col(i) - a;
+    t[std::size_t(i)] = d.dot(q);
+    const Vec3 radial = q - t[std::size_t(i)] * d;
+    const double rho = radial.norm();
+    const Vec3 ni = c.n.col(i);
+    if (rho > 1e-12 && std::abs(rho - r) <= tol && ni.dot(radial) >= cos_max * rho) {
+      part[std::size_t(i)] = 1;
+    } else if (rho <= r + tol && std::abs(ni.dot(d)) >= cos_max) {
+      part[std::size_t(i)] = ni.dot(d) > 0 ? 2 : 3;
+    }
+  }
+  for (int i = 0; i < n; ++i)
+    if (part[std::size_t(i)] == 1) side_t.push_back(t[std::size_t(i)]);
+  if (side_t.size() < 10) return Fail("cylinder: fewer than 10 points on the side");
+  const auto [lo_it, hi_it] = std::minmax_element(side_t.begin(), side_t.end());
+  double t_lo = *lo_it, t_hi = *hi_it;
+
+  // A cap is observed when enough candidates agree on one position along the axis.
+  const int min_cap = std::max(10, int(o.min_face_fraction * n));
+  auto cap_position = [&](signed char which) -> std::optional<double> {
+    std::vector<double> ts;
+    for (int i = 0; i < n; ++i)
+      if (part[std::size_t(i)] == which) ts.push_back(t[std::size_t(i)]);
+    if (int(ts.size()) < min_cap) return std::nullopt;
+    std::nth_element(ts.begin(), ts.begin() + std::ptrdiff_t(ts.size() / 2), ts.end());
+    return ts[ts.size() / 2];
+  };
+  const std::optional<double> top = cap_position(2), bottom = cap_position(3);
+  if (top) t_hi = *top;
+  if (bottom) t_lo = *bottom;
+  if (standing) {
+    // The object rests on the plane: its bottom is where the axis meets it.
+    t_lo = -(c.support->up.dot(a) + c.support->offset) / c.support->up.dot(d);
+  }
+  if (!(t_hi - t_lo > 2 * o.point_spacing_m)) return Fail("cylinder: observed length along the axis too short");
+
+  int explained = 0;
+  for (int i = 0; i < n; ++i) {
+    const double ti = t[std::size_t(i)];
+    double res = -1;
+    if (part[std::size_t(i)] == 1 && ti >= t_lo - tol && ti <= t_hi + tol) {
+      const Vec3 q = c.p.col(i) - a;
+      res = (q - ti * d).norm() - r;
+    } else if (part[std::size_t(i)] == 2 && top && std::abs(ti - t_hi) <= tol) {
+      res = ti - t_hi;
+    } else if (part[std::size_t(i)] == 3 && bottom && std::abs(ti - t_lo) <= tol) {
+      res = ti - t_lo;
+    }
+    if (res != -1) {
+      ++explained;
+      sum_sq += res * res;
+    }
+  }
+  Fit f;
+  f.result.inlier_fraction = double(explained) / n;
+  f.result.rms_m = explained > 0 ? std::sqrt(sum_sq / explained) : std::numeric_limits<double>::infinity();
+  if (!Acceptable("cylinder", f.result.inlier_fraction, f.result.rms_m, o, &f.why)) return f;
+
+  CompletionResult& res = f.result;
+  res.shape = CompletionShape::kCylinder;
+  res.axis = d;
+  res.radius_m = r;
+  res.length_m = t_hi - t_lo;
+  res.center_m = a + 0.5 * (t_lo + t_hi) * d;
+
+  HiddenSurface hidden(c, near, o);
+  const Vec3 u = Perpendicular(d), w = d.cross(u);
+  const double h = o.point_spacing_m;
+  const int rows = std::max(1, int(std::lround(res.length_m / h)));
+  const int around = std::max(8, int(std::ceil(2 * M_PI * r / h)));
+  for (int k = 0; k < rows; ++k) {
+    const double tk = t_lo + (k + 0.5) * res.length_m / rows;
+    for (int j = 0; j < around; ++j) {
+      const double phi = 2 * M_PI * (j + 0.5 * (k % 2)) / around;
+      const Vec3 radial = std::cos(phi) * u + std::sin(phi) * w;
+      hidden.Offer(a + tk * d + r * radial, radial);
+    }
+  }
+  for (int end = 0; end < 2; ++end) {
+    const double te = end == 0 ? t_lo : t_hi;
+    const Vec3 normal = end == 0 ? Vec3(-d) : d;
+    const Vec3 centre = a + te * d;
+    hidden.Offer(centre, normal);
+    for (double rho = r - 0.5 * h; rho > 0.25 * h; rho -= h) {
+      const int m = std::max(3, int(std::ceil(2 * M_PI * rho / h)));
+      for (int j = 0; j < m; ++j) {
+        const double phi = 2 * M_PI * j / m;
+        hidden.Offer(centre + rho * (std::cos(phi) * u + std::sin(phi) * w), normal);
+      }
+    }
+  }
+  hidden.MoveTo(&res);
+  f.ok = true;
+  return f;
+}
+
+// ---------------------------------------------------------------------------
+// Sphere.
+
+Fit FitSphere(const Cluster& c, const PclSet& s, const NearObserved& near, const CompletionOptions& o) {
+  // Without normals: counting is then several times cheaper (no arc cosine a
+  // point), and the normals are checked in the acceptance below.
+  using Model = Seeded<pcl::SampleConsensusModelSphere<pcl::PointXYZ>>;
+  auto model = std::make_shared<Model>(s.cloud);
+  model->setRadiusLimits(o.min_radius_m, o.max_radius_m);
+  model->Seed(StageSeed(o.seed, 2));
+  Eigen::VectorXf coef;
+  if (!RunRansac(model, o, &coef)) return Fail("sphere: RANSAC found no model");
+  const Vec3 centre = coef.head<3>().cast<double>() + c.centroid;
+  const double r = double(coef[3]);
+  if (!(r >= o.min_radius_m && r <= o.max_radius_m)) return Fail("sphere: radius " + Fmt(r) + " m outside the limits");
+  const double cos_max = std::cos(o.max_normal_angle_rad);
+  int explained = 0;
+  double sum_sq = 0;
+  for (int i = 0; i < c.size(); ++i) {
+    const Vec3 q = c.p.col(i) - centre;
+    const double rho = q.norm();
+    if (rho > 1e-12 && std::abs(rho - r) <= o.inlier_distance_m && c.n.col(i).dot(q) >= cos_max * rho) {
+      ++explained;
+      sum_sq += (rho - r) * (rho - r);
+    }
+  }
+  Fit f;
+  f.result.inlier_fraction = double(explained) / c.size();
+  f.result.rms_m = explained > 0 ? std::sqrt(sum_sq / explained) : std::numeric_limits<double>::infinity();
+  if (!Acceptable("sphere", f.result.inlier_fraction, f.result.rms_m, o, &f.why)) return f;
+  CompletionResult& res = f.result;
+  res.shape = CompletionShape::kSphere;
+  res.center_m = centre;
+  res.radius_m = r;
+  HiddenSurface hidden(c, near, o);
+  // Fibonacci lattice: near-uniform spacing.
+  const int m = std::max(20, int(std::ceil(4 * M_PI * r * r / (o.point_spacing_m * o.point_spacing_m))));
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < m; ++i) {
+    const double z = 1.0 - 2.0 * (i + 0.5) / m, rho = std::sqrt(std::max(0.0, 1 - z * z)), phi = golden * i;
+    const Vec3 dir(rho * std::cos(phi), rho * std::sin(phi), z);
+    hidden.Offer(centre + r * dir, dir);
+  }
+  hidden.MoveTo(&res);
+  f.ok = true;
+  return f;
+}
+
+// ---------------------------------------------------------------------------
+// Box.
+
+struct Face {
+  Vec3 normal = Vec3::Zero();  // outward unit
+  double position = 0;          // normal . p = position on the face
+};
+
+// Plane coefficients (centred coordinates) to an outward face: oriented like the
+// input normals of the cluster points near it.
+Face ToFace(const Eigen::VectorXf& coef, const Cluster& c, const std::vector<int>& idx, const CompletionOptions& o) {
+  Vec3 nrm = coef.head<3>().cast<double>();
+  const double len = nrm.norm();
+  nrm /= len;
+  const double d = double(coef[3]) / len;  // nrm . (p - centroid) + d = 0
+  double vote = 0;
+  for (int i : idx)
+    if (std::abs(nrm.dot(c.p.col(i) - c.centroid) + d) <= o.inlier_distance_m) vote += c.n.col(i).dot(nrm);
+  Face f{nrm, nrm.dot(c.centroid) - d};
+  if (vote < 0) f = Face{-nrm, -f.position};
+  return f;
+}
+
+Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved& near, const CompletionOptions& o) {
+  const double tol = o.inlier_distance_m, cos_max = std::cos(o.max_normal_angle_rad);
+  auto on_face = [&](int i, const Face& f) {
+    return std::abs(f.normal.dot(c.p.col(i)) - f.position) <= tol && c.n.col(i).dot(f.normal) >= cos_max;
+  };
+  auto members = [&](const std::vector<int>& idx, const std::vector<Face>& faces, auto keep) {
+    std::vector<int> out;
+    for (int i : idx) {
+      bool taken = false;
+      for (const Face& f : faces) taken = taken || on_face(i, f);
+      if (!taken && keep(i)) out.push_back(i);
+    }
+    return out;
+  };
+  const int min_subset_face = std::max(10, int(o.min_face_fraction * double(subset.size())));
+  std::vector<Face> faces;
+
+  {  // Dominant face.
+    const PclSet s = MakePclSet(c, subset);
+    using Model = Seeded<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>;  // normals checked per face below
+    auto model = std::make_shared<Model>(s.cloud);
+    model->Seed(StageSeed(o.seed, 3));
+    Eigen::VectorXf coef;
+    if (!RunRansac(model, o, &coef)) return Fail("box: no plane found");
+    faces.push_back(ToFace(coef, c, subset, o));
+  }
+  {  // A second face perpendicular to the first (its normal at least 60 degrees from it).
+    const Vec3 n0 = faces[0].normal;
+    const std::vector<int> rest = members(subset, faces, [&](int i) { return std::abs(c.n.col(i).dot(n0)) < 0.5; });
+    if (int(rest.size()) < min_subset_face) return Fail("box: only one face observed");
+    const PclSet s = MakePclSet(c, rest);
+    // A plain plane model on the prefiltered points, the angle checked after:
+    // PCL's constrained models find no model at all (and say so on the
+    // console) when every hypothesis breaks the constraint.
+    using Model = Seeded<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>;
+    auto model = std::make_shared<Model>(s.cloud);
+    model->Seed(StageSeed(o.seed, 4));
+    Eigen::VectorXf coef;
+    if (!RunRansac(model, o, &coef)) return Fail("box: no second face");
+    Face f = ToFace(coef, c, rest, o);
+    if (std::abs(f.normal.dot(n0)) > std::sin(o.max_axis_angle_rad))
+      return Fail("box: second face " + Fmt(std::acos(std::min(1.0, std::abs(f.normal.dot(n0)))) * 180 / M_PI) +
+                  " deg from the first, not perpendicular");
+    // Exactly perpendicular: the position is re-estimated below.
+    f.normal = (f.normal - f.normal.dot(n0) * n0).normalized();
+    faces.push_back(f);
+  }
+  Eigen::Matrix3d axes;
+  axes.col(0) = faces[0].normal;
+  axes.col(1) = faces[1].normal;
+  axes.col(2) = axes.col(0).cross(axes.col(1));
+  {  // Optional third face along the remaining axis.
+    const Vec3 n2 = axes.col(2);
+    const std::vector<int> rest = members(subset, faces, [&](int i) { return std::abs(c.n.col(i).dot(n2)) >= cos_max; });
+    if (int(rest.size()) >= min_subset_face) {
+      const PclSet s = MakePclSet(c, rest);
+      using Model = Seeded<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>;
+      auto model = std::make_shared<Model>(s.cloud);
+      model->Seed(StageSeed(o.seed, 5));
+      Eigen::VectorXf coef;
+      Face f;
+      if (RunRansac(model, o, &coef) && std::abs((f = ToFace(coef, c, rest, o)).normal.dot(n2)) >= std::cos(o.max_axis_angle_rad)) {
+        const double sign = f.normal.dot(n2) >= 0 ? 1.0 : -1.0;
+        faces.push_back(Face{sign * n2, sign * n2.dot(f.normal) * f.position});
+      }
+    }
+  }
+  if (c.support) {
+    // A box at rest sits on a face: one axis is the support normal.
+    const Vec3 up = c.support->up;
+    int k = 0;
+    for (int j = 1; j < 3; ++j)
+      if (std::abs(axes.col(j).dot(up)) > std::abs(axes.col(k).dot(up))) k = j;
+    if (std::abs(axes.col(k).dot(up)) < std::cos(o.max_axis_angle_rad))
+      return Fail("box: no face parallel to the support plane");
+    const int j = (k + 1) % 3, l = (k + 2) % 3;
+    axes.col(k) = up;
+    axes.col(j) = (axes.col(j) - axes.col(j).dot(up) * up).normalized();
+    axes.col(l) = axes.col(k).cross(axes.col(j));
+  }
+  // Snap the faces to the final axes, then re-estimate their positions (mean of
+  // their members) on all points.
+  std::vector<int> all(std::size_t(c.size()));
+  std::iota(all.begin(), all.end(), 0);
+  std::vector<int> axis_of(faces.size());
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    int k = 0;
+    for (int j = 1; j < 3; ++j)
+      if (std::abs(axes.col(j).dot(faces[f].normal)) > std::abs(axes.col(k).dot(faces[f].normal))) k = j;
+    const double sign = axes.col(k).dot(faces[f].normal) >= 0 ? 1.0 : -1.0;
+    faces[f].normal = sign * axes.col(k);
+    axis_of[f] = k;
+    for (int pass = 0; pass < 2; ++pass) {
+      double sum = 0;
+      int count = 0;
+      for (int i : all)
+        if (on_face(i, faces[f])) {
+          sum += faces[f].normal.dot(c.p.col(i));
+          ++count;
+        }
+      if (count > 0) faces[f].position = sum / count;
+    }
+  }
+  // Which point is on which face (the nearest that takes it).
+  std::vector<int> owner(static_cast<std::size_t>(c.size()), -1);
+  std::vector<int> face_count(faces.size(), 0);
+  for (int i : all) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t f = 0; f < faces.size(); ++f) {
+      const double dist = std::abs(faces[f].normal.dot(c.p.col(i)) - faces[f].position);
+      if (on_face(i, faces[f]) && dist < best) {
+        best = dist;
+        owner[std::size_t(i)] = int(f);
+      }
+    }
+    if (owner[std::size_t(i)] >= 0) ++face_count[std::size_t(owner[std::size_t(i)])];
+  }
+  std::vector<Face> seen;
+  std::vector<int> seen_axis;
+  const int min_face = std::max(10, int(o.min_face_fraction * c.size()));
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    if (face_count[f] >= min_face) {
+      seen.push_back(faces[f]);
+      seen_axis.push_back(axis_of[f]);
+    }
+  if (seen.size() < 2) return Fail("box: fewer than two faces observed");
+  for (std::size_t a = 0; a < seen.size(); ++a)
+    for (std::size_t b = a + 1; b < seen.size(); ++b)
+      if (seen_axis[a] == seen_axis[b]) return Fail("box: two observed faces on one axis");
+
+  // Extent: the observed faces bound their axes; the members' projections the rest.
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (int i : all)
+    if (owner[std::size_t(i)] >= 0) {
+      const Vec3 x = axes.transpose() * c.p.col(i);
+      lo = lo.cwiseMin(x);
+      hi = hi.cwiseMax(x);
+    }
+  for (std::size_t f = 0; f < seen.size(); ++f) {
+    const int k = seen_axis[f];
+    const double sign = seen[f].normal.dot(axes.col(k));
+    if (sign > 0) hi[k] = seen[f].position;
+    else lo[k] = -seen[f].position;
+  }
+  if (c.support) {
+    for (int k = 0; k < 3; ++k)
+      if (axes.col(k).dot(c.support->up) > 0.999) lo[k] = -c.support->offset;
+  }
+  if (!((hi - lo).minCoeff() > o.point_spacing_m)) return Fail("box: an extent is shorter than point_spacing_m");
+
+  int explained = 0;
+  double sum_sq = 0;
+  for (int i : all) {
+    const int f = owner[std::size_t(i)];
+    if (f < 0 || face_count[std::size_t(f)] < min_face) continue;
+    const Vec3 x = axes.transpose() * c.p.col(i);
+    if (((x - lo).array() < -tol).any() || ((x - hi).array() > tol).any()) continue;
+    const double dist = faces[std::size_t(f)].normal.dot(c.p.col(i)) - faces[std::size_t(f)].position;
+    ++explained;
+    sum_sq += dist * dist;
+  }
+  Fit fit;
+  fit.result.inlier_fraction = double(explained) / c.size();
+  fit.result.rms_m = explained > 0 ? std::sqrt(sum_sq / explained) : std::numeric_limits<double>::infinity();
+  if (!Acceptable("box", fit.result.inlier_fraction, fit.result.rms_m, o, &fit.why)) return fit;
+
+  CompletionResult& res = fit.result;
+  res.shape = CompletionShape::kBox;
+  res.rotation = axes;
+  res.extent_m = hi - lo;
+  res.center_m = axes * (0.5 * (lo + hi));
+  HiddenSurface hidden(c, near, o);
+  for (int k = 0; k < 3; ++k) {
+    const int j = (k + 1) % 3, l = (k + 2) % 3;
+    const int nj = std::max(1, int(std::lround(res.extent_m[j] / o.point_spacing_m)));
+    const int nl = std::max(1, int(std::lround(res.extent_m[l] / o.point_spacing_m)));
+    for (int side = 0; side < 2; ++side) {
+      const Vec3 normal = side == 0 ? Vec3(-axes.col(k)) : Vec3(axes.col(k));
+      const double xk = side == 0 ? lo[k] : hi[k];
+      for (int a = 0; a < nj; ++a)
+        for (int b = 0; b < nl; ++b) {
+          Vec3 x;
+          x[k] = xk;
+          x[j] = lo[j] + (a + 0.5) * res.extent_m[j] / nj;
+          x[l] = lo[l] + (b + 0.5) * res.extent_m[l] / nl;
+          hidden.Offer(axes * x, normal);
+        }
+    }
+  }
+  hidden.MoveTo(&res);
+  fit.ok = true;
+  return fit;
+}
+
+// ---------------------------------------------------------------------------
+// Symmetry.
+
+// Minimum range per angular bin of the observed points as seen from the
+// viewpoint (a virtual range image around the mean view ray).
+class RangeImage {
+ public:
+  enum Class { kFront, kOutside, kCoincident, kBehind };
+
+  RangeImage(const Cluster& c, double bin_rad) : v_(c.viewpoint) {
+    z_ = (c.centroid - v_).normalized();
+    x_ = Perpendicular(z_);
+    y_ = z_.cross(x_);
+    const int n = c.size();
+    std::vector<double> u(static_cast<std::size_t>(n)), w(static_cast<std::size_t>(n));
+    double u0 = std::numeric_limits<double>::infinity(), u1 = -u0, w0 = u0, w1 = -u0;
+    for (int i = 0; i < n; ++i) {
+      const Vec3 d = c.p.col(i) - v_;
+      const double dz = std::max(d.dot(z_), 1e-12);
+      u[std::size_t(i)] = d.dot(x_) / dz;
+      w[std::size_t(i)] = d.dot(y_) / dz;
+      u0 = std::min(u0, u[std::size_t(i)]);
+      u1 = std::max(u1, u[std::size_t(i)]);
+      w0 = std::min(w0, w[std::size_t(i)]);
+      w1 = std::max(w1, w[std::size_t(i)]);
+    }
+    // About two point spacings: the bounding box overstates the silhouette's
+    // area, so 1.5 sqrt(area / n) gives roughly 3-4 points a bin.
+    bin_ = bin_rad > 0 ? bin_rad : 1.5 * std::sqrt(std::max((u1 - u0) * (w1 - w0), 1e-12) / std::max(n, 1));
+    bin_ = std::max(bin_, std::max(u1 - u0, w1 - w0) / 1024);  // bounded image size
+    const int margin = 2;
+    u0_ = u0 - margin * bin_;
+    w0_ = w0 - margin * bin_;
+    cols_ = int(std::ceil((u1 - u0) / bin_)) + 2 * margin + 1;
+    rows_ = int(std::ceil((w1 - w0) / bin_)) + 2 * margin + 1;
+    const float inf = std::numeric_limits<float>::infinity();
+    min_.assign(std::size_t(cols_) * std::size_t(rows_), inf);
+    for (int i = 0; i < n; ++i) {
+      const int b = Bin(u[std::size_t(i)], w[std::size_t(i)]);
+      if (b >= 0) min_[std::size_t(b)] = std::min(min_[std::size_t(b)], float((c.p.col(i) - v_).norm()));
+    }
+    // Bins left empty inside the silhouette by sparse sampling take their
+    // neighbours' minimum; only bins with no observed neighbour are outside.
+    near_ = min_;
+    for (int r = 0; r < rows_; ++r)
+      for (int q = 0; q < cols_; ++q) {
+        float m = inf;
+        for (int dr = -1; dr <= 1; ++dr)
+          for (int dq = -1; dq <= 1; ++dq) {
+            const int rr = r + dr, qq = q + dq;
+            if (rr >= 0 && rr < rows_ && qq >= 0 && qq < cols_) m = std::min(m, min_[std::size_t(rr * cols_ + qq)]);
+          }
+        near_[std::size_t(r * cols_ + q)] = m;
+      }
+  }
+
+  Class Classify(const Vec3& q, double tol, double* behind_m) const {
+    *behind_m = 0;
+    const Vec3 d = q - v_;
+    const double dz = d.dot(z_);
+    if (!(dz > 1e-9)) return kOutside;
+    const int b = Bin(d.dot(x_) / dz, d.dot(y_) / dz);
+    if (b < 0) return kOutside;
+    const float own = min_[std::size_t(b)];
+    const double ref = std::isfinite(own) ? double(own) : double(near_[std::size_t(b)]);
+    if (!std::isfinite(ref)) return kOutside;
+    const double range = d.norm();
+    if (range < ref - tol) return kFront;
+    if (range > ref + tol) {
+      *behind_m = range - ref;
+      return kBehind;
+    }
+    return kCoincident;
+  }
+
+ private:
+  int Bin(double u, double w) const {
+    const double fu = (u - u0_) / bin_, fw = (w - w0_) / bin_;
+    if (!(fu >= 0 && fw >= 0 && fu < cols_ && fw < rows_)) return -1;
+    return int(fw) * cols_ + int(fu);
+  }
+
+  Vec3 v_, x_, y_, z_;
+  double bin_ = 0, u0_ = 0, w0_ = 0;
+  int cols_ = 0, rows_ = 0;
+  std::vector<float> min_, near_;
+};
+
+Vec3 Mirror(const Vec3& p, const Vec3& m, double offset) { return p - 2 * (m.dot(p) + offset) * m; }
+
+MirrorScore Score(const Cluster& c, const RangeImage& image, const std::vector<int>& idx, const Vec3& m, double offset,
+                  const CompletionOptions& o) {
+  MirrorScore s;
+  double depth_sum = 0;
+  for (int i : idx) {
+    double behind = 0;
+    const RangeImage::Class k = image.Classify(Mirror(c.p.col(i), m, offset), o.visibility_tolerance_m, &behind);
+    ++s.num_points;
+    if (k == RangeImage::kFront || k == RangeImage::kOutside) ++s.num_violations;
+    if (k == RangeImage::kBehind) {
+      ++s.num_behind;
+      depth_sum += behind;
+    }
+  }
+  if (s.num_points > 0) {
+    s.violation_fraction = double(s.num_violations) / double(s.num_points);
+    s.behind_fraction = double(s.num_behind) / double(s.num_points);
+    s.mean_behind_depth_m = depth_sum / double(s.num_points);
+  }
+  s.accepted = s.num_points > 0 && s.violation_fraction <= o.max_violation_fraction && s.behind_fraction >= o.min_behind_fraction;
+  return s;
+}
+
+double Quantile(std::vector<double> v, double q) {
+  const std::size_t k = std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+  return v[k];
+}
+
+Fit CompleteBySymmetry(const Cluster& c, const CompletionOptions& o) {
+  const RangeImage image(c, o.visibility_bin_rad);
+  const std::vector<int> subset = Subset(c.size(), o.max_score_points, StageSeed(o.seed, 6));
+
+  // Candidate planes m . (p - centroid) = s. With a support plane, m is
+  // perpendicular to its normal (the plane stands on the table) at angle theta
+  // from the horizontal view direction; without one, m is the mean view ray
+  // (the plane family facing the sensor; only its offset is searched).
+  const Vec3 view = (c.centroid - c.viewpoint).normalized();
+  Vec3 a = view, b = Perpendicular(view);
+  if (c.support) {
+    const Vec3 up = c.support->up;
+    a = view - view.dot(up) * up;
+    a = a.norm() > 1e-6 ? a.normalized() : Perpendicular(up);
+    b = up.cross(a);
+  }
+  auto direction = [&](double theta) -> Vec3 { return c.support ? Vec3(std::cos(theta) * a + std::sin(theta) * b) : a; };
+
+  // Best = fewest mirrored points in seen free space; among equals the deeper
+  // completion (mean depth behind the observed surface), so that of several
+  // consistent planes through a round object the one mirroring the visible
+  // half onto the hidden half wins over those mirroring it onto itself.
+  // Planes completing too little (min_behind_fraction) do not compete; the
+  // violation limit is applied to the final plane.
+  struct Candidate {
+    bool found = false;
+    double theta = 0, s = 0;
+    MirrorScore score;
+  } best;
+  MirrorScore least_bad;
+  least_bad.violation_fraction = 2;
+  auto consider = [&](double theta, double s_rel) {
+    const Vec3 m = direction(theta);
+    const MirrorScore sc = Score(c, image, subset, m, -(m.dot(c.centroid) + s_rel), o);
+    if (sc.violation_fraction < least_bad.violation_fraction) least_bad = sc;
+    // Not sc.accepted: a coarse orientation a few degrees off the true plane
+    // may exceed the violation limit and still lead the refinement to it.
+    if (!(sc.behind_fraction >= o.min_behind_fraction)) return;
+    if (!best.found || sc.num_violations < best.score.num_violations ||
+        (sc.num_violations == best.score.num_violations && sc.mean_behind_depth_m > best.score.mean_behind_depth_m))
+      best = Candidate{true, theta, s_rel, sc};
+  };
+  // Coarse: every orientation, offsets at 3 steps over the observed extent.
+  const int orientations = c.support ? o.symmetry_orientations : 1;
+  const double dtheta = M_PI / orientations, step = o.symmetry_offset_step_m;
+  for (int k = 0; k < orientations; ++k) {
+    const double theta = dtheta * k;
+    const Vec3 m = direction(theta);
+    std::vector<double> proj(static_cast<std::size_t>(c.size()));
+    for (int i = 0; i < c.size(); ++i) proj[std::size_t(i)] = m.dot(c.p.col(i) - c.centroid);
+    const double lo = Quantile(proj, 0.02), hi = Quantile(proj, 0.98);
+    for (double s_rel = lo; s_rel <= hi + 1e-12; s_rel += 3 * step) consider(theta, s_rel);
+  }
+  // Refinements around the best: angle in quarter then eighth steps, offset
+  // in steps.
+  for (int level = 0; level < 2 && best.found; ++level) {
+    const Candidate centre = best;
+    const double da = level == 0 ? dtheta / 4 : dtheta / 8;
+    const int na = c.support ? (level == 0 ? 2 : 1) : 0;
+    for (int j = -na; j <= na; ++j)
+      for (int i = -3; i <= 3; ++i) consider(centre.theta + j * da, centre.s + i * step);
+  }
+  if (!best.found)
+    return Fail("symmetry: no mirror plane puts min_behind_fraction of the points behind the observed surface (least violation share " +
+                Fmt(least_bad.violation_fraction) + ", behind share " + Fmt(least_bad.behind_fraction) + ")");
+  // The violations grow on both sides of a true symmetry plane but are zero
+  // over a few millimetres around it (the visibility tolerance and the bins),
+  // so the offset is the middle of the fewest-violation offsets on all points,
+  // not one end of them.
+  const Vec3 best_m = direction(best.theta);
+  std::vector<int> all(static_cast<std::size_t>(c.size()));
+  std::iota(all.begin(), all.end(), 0);
+  {
+    std::vector<std::pair<double, Eigen::Index>> sweep;
+    Eigen::Index fewest = std::numeric_limits<Eigen::Index>::max();
+    for (int i = -9; i <= 9; ++i) {
+      const double s_rel = best.s + i * step / 3;
+      const MirrorScore sc = Score(c, image, all, best_m, -(best_m.dot(c.centroid) + s_rel), o);
+      if (!sc.accepted) continue;
+      sweep.emplace_back(s_rel, sc.num_violations);
+      fewest = std::min(fewest, sc.num_violations);
+    }
+    double sum = 0;
+    int count = 0;
+    for (const auto& [s_rel, violations] : sweep)
+      if (violations == fewest) {
+        sum += s_rel;
+        ++count;
+      }
+    if (count > 0) best.s = sum / count;
+  }
+  const double best_offset = -(best_m.dot(c.centroid) + best.s);
+
+  // Final check and output on all points.
+  const MirrorScore s = Score(c, image, all, best_m, best_offset, o);
+  if (!s.accepted)
+    return Fail("symmetry: the chosen plane fails on all points (violation share " + Fmt(s.violation_fraction) + ")");
+  Fit f;
+  CompletionResult& res = f.result;
+  res.shape = CompletionShape::kMirror;
+  res.mirror_normal = best_m;
+  res.mirror_offset_m = best_offset;
+  res.violation_fraction = s.violation_fraction;
+  res.behind_fraction = s.behind_fraction;
+  res.inlier_fraction = 1.0 - s.violation_fraction;
+  std::vector<int> keep;
+  for (int i = 0; i < c.size(); ++i) {
+    double behind = 0;
+    const Vec3 q = Mirror(c.p.col(i), best_m, best_offset);
+    if (image.Classify(q, o.visibility_tolerance_m, &behind) != RangeImage::kBehind) continue;
+    if (c.support && c.support->Height(q) < 0) continue;
+    keep.push_back(i);
+  }
+  res.points.resize(3, Eigen::Index(keep.size()));
+  res.normals.resize(3, Eigen::Index(keep.size()));
+  for (std::size_t j = 0; j < keep.size(); ++j) {
+    const Vec3 p = c.p.col(keep[j]), n = c.n.col(keep[j]);
+    res.points.col(Eigen::Index(j)) = Mirror(p, best_m, best_offset);
+    res.normals.col(Eigen::Index(j)) = n - 2 * best_m.dot(n) * best_m;  // a reflection keeps outward outward
+  }
+  f.ok = true;
+  return f;
+}
+
+// ---------------------------------------------------------------------------
+
+// Share of the points within inlier_distance_m of their least-squares plane.
+double PlanarShare(const Cluster& c, double tol) {
+  const Eigen::Matrix3Xd q = c.p.colwise() - c.centroid;
+  const Eigen::Matrix3d cov = q * q.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  const Vec3 normal = eig.eigenvectors().col(0);
+  return double(((normal.transpose() * q).array().abs() <= tol).count()) / c.size();
+}
+
+CompletionResult Refuse(std::string reason, Eigen::Index used) {
+  CompletionResult r;
+  r.reason = std::move(reason);
+  r.num_used = used;
+  return r;
+}
+
+Fit BestPrimitive(const Cluster& c, const CompletionOptions& o) {
+  const std::vector<int> subset = Subset(c.size(), o.max_fit_points, StageSeed(o.seed, 0));
+  const PclSet s = MakePclSet(c, subset);
+  const NearObserved near(c.p, o.occlusion_gap_m);
+  Fit fits[3] = {FitCylinder(c, s, near, o), FitBox(c, subset, near, o), FitSphere(c, s, near, o)};
+  Fit* best = nullptr;
+  std::string why;
+  for (Fit& f : fits) {
+    if (!f.ok) {
+      why += (why.empty() ? "" : "; ") + f.why;
+      continue;
+    }
+    // Clearly more explained wins; within 2 points of share the smaller residual.
+    if (!best || f.result.inlier_fraction > best->result.inlier_fraction + 0.02 ||
+        (f.result.inlier_fraction >= best->result.inlier_fraction - 0.02 && f.result.rms_m < best->result.rms_m))
+      best = &f;
+  }
+  if (!best) return Fail("no primitive accepted (" + why + ")");
+  return *best;
+}
+
+}  // namespace
+
+CompletionResult CompleteCluster(PointsView points, NormalsView normals, const Eigen::Vector3d& viewpoint_B,
+                                 const std::optional<SupportPlane>& support, const CompletionOptions& options) {
+  options.Validate();
+  const Cluster c = MakeCluster(points, normals, viewpoint_B, support, "CompleteCluster");
+  const Eigen::Index used = c.size();
+  if (options.method == CompletionMethod::kNone) return Refuse("completion disabled (method none)", used);
+  if (used < options.min_points)
+    return Refuse("too few usable points: " + std::to_string(used) + " < min_points " + std::to_string(options.min_points) +
+                      " (" + std::to_string(points.cols() - used) + " with a non-finite point or normal)",
+                  used);
+  const double planar = PlanarShare(c, options.inlier_distance_m);
+  if (planar >= options.sheet_fraction)
+    return Refuse("thin sheet: " + Fmt(planar) + " of the points lie within inlier_distance_m of one plane", used);
+
+  std::string why;
+  if (options.method == CompletionMethod::kPrimitive || options.method == CompletionMethod::kAuto) {
+    Fit f = BestPrimitive(c, options);
+    if (f.ok) {
+      f.result.num_used = used;
+      return f.result;
+    }
+    why = f.why;
+  }
+  if (options.method == CompletionMethod::kSymmetry || options.method == CompletionMethod::kAuto) {
+    Fit f = CompleteBySymmetry(c, options);
+    if (f.ok) {
+      f.result.num_used = used;
+      f.result.reason = why;
+      return f.result;
+    }
+    why += (why.empty() ? "" : "; ") + f.why;
+  }
+  return Refuse(why, used);
+}
+
+MirrorScore ScoreMirrorPlane(PointsView points, NormalsView normals, const Eigen::Vector3d& viewpoint_B,
+                             const Eigen::Vector3d& plane_normal, double plane_offset_m, const CompletionOptions& options) {
+  options.Validate();
+  const double len = plane_normal.norm();
+  if (!plane_normal.allFinite() || !(len > 1e-12) || !std::isfinite(plane_offset_m))
+    throw std::invalid_argument("ScoreMirrorPlane: plane must have a finite non-zero normal and a finite offset");
+  const Cluster c = MakeCluster(points, normals, viewpoint_B, std::nullopt, "ScoreMirrorPlane");
+  if (c.size() == 0) return MirrorScore{};
+  const RangeImage image(c, options.visibility_bin_rad);
+  std::vector<int> all(std::size_t(c.size()));
+  std::iota(all.begin(), all.end(), 0);
+  return Score(c, image, all, plane_normal / len, plane_offset_m / len, options);
+}
+
+}  // namespace graspeval::perception

@@ -1,0 +1,567 @@
+// Shape completion on rendered single views of a cylinder, a box and a sphere
+// resting on a table, with analytic answers: the fitted parameters, and every
+// generated point checked against the true solid's surface.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <chrono>
+#include <functional>
+#include <iostream>
+#include <optional>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "graspeval/perception/completion.hpp"
+#include "graspeval/perception/normals.hpp"
+
+namespace graspeval::perception {
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+
+// A ray hit on a solid in the world frame {W} (z up, table z = 0).
+struct Hit {
+  double t = -1;  // ray parameter, < 0 for a miss
+  Vec3 normal = Vec3::Zero();  // outward
+};
+
+// A convex solid in {W}: ray intersection and signed distance (negative inside).
+struct Solid {
+  std::function<Hit(const Vec3& o, const Vec3& d)> intersect;
+  std::function<double(const Vec3& p)> sdf;
+  Vec3 centre;
+};
+
+Solid Cylinder(double r, double h) {
+  Solid s;
+  s.centre = Vec3(0, 0, h / 2);
+  s.intersect = [r, h](const Vec3& o, const Vec3& d) {
+    Hit best;
+    auto take = [&](double t, const Vec3& n) {
+      if (t > 1e-9 && (best.t < 0 || t < best.t)) best = Hit{t, n};
+    };
+    const double a = d.x() * d.x() + d.y() * d.y(), b = 2 * (o.x() * d.x() + o.y() * d.y()),
+                 c = o.x() * o.x() + o.y() * o.y() - r * r;
+    const double disc = b * b - 4 * a * c;
+    if (a > 0 && disc >= 0)
+      for (double t : {(-b - std::sqrt(disc)) / (2 * a), (-b + std::sqrt(disc)) / (2 * a)}) {
+        const Vec3 p = o + t * d;
+        if (p.z() >= 0 && p.z() <= h) take(t, Vec3(p.x(), p.y(), 0).normalized());
+      }
+    for (double zc : {0.0, h}) {
+      if (std::abs(d.z()) < 1e-12) continue;
+      const double t = (zc - o.z()) / d.z();
+      const Vec3 p = o + t * d;
+      if (p.head<2>().norm() <= r) take(t, Vec3(0, 0, zc > 0 ? 1 : -1));
+    }
+    return best;
+  };
+  s.sdf = [r, h](const Vec3& p) {
+    const double dr = p.head<2>().norm() - r, dz = std::abs(p.z() - h / 2) - h / 2;
+    return std::min(std::max(dr, dz), 0.0) + std::hypot(std::max(dr, 0.0), std::max(dz, 0.0));
+  };
+  return s;
+}
+
+// Box with edge lengths `size`, bottom face on the table, turned by `yaw` about z.
+Solid Box(const Vec3& size, double yaw) {
+  Solid s;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
+  const Vec3 c(0, 0, size.z() / 2), half = size / 2;
+  s.centre = c;
+  s.intersect = [R, c, half](const Vec3& o_w, const Vec3& d_w) {
+    const Vec3 o = R.transpose() * (o_w - c), d = R.transpose() * d_w;
+    double t0 = -1e9, t1 = 1e9;
+    int axis = -1;
+    double sign = 0;
+    for (int k = 0; k < 3; ++k) {
+      if (std::abs(d[k]) < 1e-12) {
+        if (std::abs(o[k]) > half[k]) return Hit{};
+        continue;
+      }
+      double a = (-half[k] - o[k]) / d[k], b = (half[k] - o[k]) / d[k];
+      const double enter_sign = d[k] > 0 ? -1 : 1;
+      if (a > b) std::swap(a, b);
+      if (a > t0) {
+        t0 = a;
+        axis = k;
+        sign = enter_sign;
+      }
+      t1 = std::min(t1, b);
+    }
+    if (t0 > t1 || t0 <= 0 || axis < 0) return Hit{};
+    Vec3 n = Vec3::Zero();
+    n[axis] = sign;
+    return Hit{t0, R * n};
+  };
+  s.sdf = [R, c, half](const Vec3& p_w) {
+    const Vec3 q = (R.transpose() * (p_w - c)).cwiseAbs() - half;
+    return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
+  };
+  return s;
+}
+
+Solid Sphere(double r, const Vec3& c) {
+  Solid s;
+  s.centre = c;
+  s.intersect = [r, c](const Vec3& o, const Vec3& d) {
+    const Vec3 oc = o - c;
+    const double b = oc.dot(d), cc = oc.squaredNorm() - r * r, disc = b * b - cc;  // |d| = 1
+    if (disc < 0) return Hit{};
+    const double t = -b - std::sqrt(disc);
+    if (t <= 0) return Hit{};
+    return Hit{t, (o + t * d - c).normalized()};
+  };
+  s.sdf = [r, c](const Vec3& p) { return (p - c).norm() - r; };
+  return s;
+}
+
+// One rendered view: points and analytic outward normals in the camera's
+// optical frame {B} (the camera at the origin), plus the frames to go back.
+struct View {
+  Eigen::Matrix3Xd points, normals;
+  Eigen::Matrix3d R_WB;  // columns: camera x right, y down, z forward in {W}
+  Vec3 p_WB;             // camera position in {W}
+  SupportPlane support;  // the table in {B}
+
+  Vec3 ToWorld(const Vec3& p_B) const { return R_WB * p_B + p_WB; }
+  Vec3 DirToWorld(const Vec3& n_B) const { return R_WB * n_B; }
+};
+
+// A 640 x 480 camera (f = 525 px) `distance_m` from `target`, `elevation_deg`
+// above the table, at azimuth `azimuth_deg`; depth noise sigma along the ray.
+View Render(const Solid& solid, const Vec3& target, double distance_m, double elevation_deg, double azimuth_deg,
+            double sigma_m = 0.0, unsigned seed = 11) {
+  const double el = elevation_deg * M_PI / 180, az = azimuth_deg * M_PI / 180;
+  View v;
+  v.p_WB = target + distance_m * Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+  const Vec3 z = (target - v.p_WB).normalized();
+  const Vec3 y = (z.dot(Vec3::UnitZ()) * z - Vec3::UnitZ()).normalized();  // down in the image
+  const Vec3 x = y.cross(z);
+  v.R_WB.col(0) = x;
+  v.R_WB.col(1) = y;
+  v.R_WB.col(2) = z;
+  v.support.normal = v.R_WB.transpose() * Vec3::UnitZ();
+  v.support.offset_m = v.p_WB.z();  // z_W . (R p_B + p_WB) = 0
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::vector<Vec3> pts, nrm;
+  const double f = 525, cx = 319.5, cy = 239.5;
+  for (int row = 0; row < 480; ++row)
+    for (int col = 0; col < 640; ++col) {
+      const Vec3 ray_B = Vec3((col - cx) / f, (row - cy) / f, 1).normalized();
+      const Hit hit = solid.intersect(v.p_WB, v.R_WB * ray_B);
+      if (hit.t < 0) continue;
+      pts.push_back((hit.t + sigma_m * noise(rng)) * ray_B);
+      nrm.push_back(v.R_WB.transpose() * hit.normal);
+    }
+  v.points.resize(3, Eigen::Index(pts.size()));
+  v.normals.resize(3, Eigen::Index(nrm.size()));
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    v.points.col(Eigen::Index(i)) = pts[i];
+    v.normals.col(Eigen::Index(i)) = nrm[i];
+  }
+  return v;
+}
+
+// Normals as the pipeline would estimate them (kNN, towards the camera).
+Eigen::Matrix3Xd EstimatedNormals(const View& v) {
+  Cloud c;
+  c.points = v.points;
+  c.viewpoint = Vec3::Zero();
+  NormalOptions o;
+  o.method = NormalMethod::kKnn;
+  o.orientation = NormalOrientation::kViewpoint;
+  return EstimateNormals(c, o).normals;
+}
+
+// Checks every generated point against the true solid: on its surface within
+// `max_dist_m`, normal outward (along the SDF gradient), not below the table,
+// and hidden: facing away from the camera or away from every observed point.
+void ExpectHiddenSurface(const CompletionResult& r, const View& v, const Solid& solid, double max_dist_m,
+                         double occlusion_gap_m = CompletionOptions{}.occlusion_gap_m) {
+  ASSERT_GT(r.points.cols(), 0);
+  ASSERT_EQ(r.normals.cols(), r.points.cols());
+  int misaligned = 0;
+  for (Eigen::Index i = 0; i < r.points.cols(); ++i) {
+    const Vec3 p = v.ToWorld(r.points.col(i)), n = v.DirToWorld(r.normals.col(i));
+    ASSERT_NEAR(n.norm(), 1.0, 1e-9) << i;
+    ASSERT_LT(std::abs(solid.sdf(p)), max_dist_m) << "point " << i << " at " << p.transpose();
+    ASSERT_GE(p.z(), -1e-9) << "below the table: " << i;
+    ASSERT_GT(n.dot(p - solid.centre), 0.0) << "inward normal " << i;
+    const double e = 1e-4;
+    Vec3 grad;
+    for (int k = 0; k < 3; ++k) {
+      Vec3 dp = Vec3::Zero();
+      dp[k] = e;
+      grad[k] = (solid.sdf(p + dp) - solid.sdf(p - dp)) / (2 * e);
+    }
+    if (n.dot(grad.normalized()) < 0.95) ++misaligned;  // edges have no single normal
+    const Vec3 p_B = r.points.col(i);
+    if (r.normals.col(i).dot(-p_B) >= 0) {
+      double nearest = 1e9;
+      for (Eigen::Index j = 0; j < v.points.cols(); ++j) nearest = std::min(nearest, (v.points.col(j) - p_B).norm());
+      ASSERT_GT(nearest, occlusion_gap_m - 1e-9) << "front-facing generated point next to observed ones: " << i;
+    }
+  }
+  EXPECT_LT(misaligned, 0.03 * r.points.cols());
+}
+
+double AngleDeg(const Vec3& a, const Vec3& b) {
+  return std::acos(std::clamp(std::abs(a.normalized().dot(b.normalized())), 0.0, 1.0)) * 180 / M_PI;
+}
+
+constexpr double kRadius = 0.036, kHeight = 0.10;
+
+TEST(Completion, StandingCylinderCleanView) {
+  const Solid solid = Cylinder(kRadius, kHeight);
+  const View v = Render(solid, Vec3(0, 0, 0.05), 0.6, 35, 20);
+  ASSERT_GT(v.points.cols(), 4000);
+  const CompletionResult r = CompleteCluster(v.points, v.normals, Vec3::Zero(), v.support);
+  ASSERT_EQ(r.shape, CompletionShape::kCylinder) << r.reason;
+  EXPECT_NEAR(r.radius_m, kRadius, 0.0005);
+  EXPECT_LT(AngleDeg(v.DirToWorld(r.axis), Vec3::UnitZ()), 0.5);
+  EXPECT_GT(v.DirToWorld(r.axis).z(), 0);  // pointing up
+  const Vec3 centre = v.ToWorld(r.center_m);
+  EXPECT_LT(centre.head<2>().norm(), 0.001);
+  EXPECT_NEAR(centre.z(), kHeight / 2, 0.002);
+  EXPECT_NEAR(r.length_m, kHeight, 0.003);
+  EXPECT_GT(r.inlier_fraction, 0.95);
+  EXPECT_LT(r.rms_m, 0.0005);
+  ExpectHiddenSurface(r, v, solid, 0.002);
+  // The back of the side wall is covered: about half the side area at 3 mm spacing.
+  int back = 0;
+  const Vec3 toward_camera = Vec3(v.p_WB.x(), v.p_WB.y(), 0).normalized();
+  for (Eigen::Index i = 0; i < r.points.cols(); ++i) {
+    const Vec3 p = v.ToWorld(r.points.col(i));
+    if (p.head<2>().dot(toward_camera.head<2>()) < -0.01 && std::abs(solid.sdf(p)) < 0.002 &&
+        std::abs(p.head<2>().norm() - kRadius) < 0.002)
+      ++back;
+  }
+  EXPECT_GT(back, 0.3 * (M_PI * kRadius * kHeight) / (0.003 * 0.003));
+  // Nothing on the bottom (it rests on the table), nothing on the seen top.
+  for (Eigen::Index i = 0; i < r.points.cols(); ++i) {
+    const Vec3 n = v.DirToWorld(r.normals.col(i));
+    EXPECT_GT(n.z(), -0.9) << i;
+    EXPECT_LT(n.z(), 0.9) << i;
+  }
+}
+
+TEST(Completion, StandingCylinderNoisyViewEstimatedNormals) {
+  const Solid solid = Cylinder(kRadius, kHeight);
+  const View v = Render(solid, Vec3(0, 0, 0.05), 0.6, 40, -30, 0.001);
+  const CompletionResult r = CompleteCluster(v.points, EstimatedNormals(v), Vec3::Zero(), v.support);
+  ASSERT_EQ(r.shape, CompletionShape::kCylinder) << r.reason;
+  EXPECT_NEAR(r.radius_m, kRadius, 0.001);
+  EXPECT_LT(AngleDeg(v.DirToWorld(r.axis), Vec3::UnitZ()), 2.0);
+  EXPECT_LT(v.ToWorld(r.center_m).head<2>().norm(), 0.0015);
+  EXPECT_NEAR(r.length_m, kHeight, 0.004);
+  ExpectHiddenSurface(r, v, solid, 0.002);
+}
+
+TEST(Completion, LyingCylinderAxisInTheSupportPlane) {
+  // Axis along world x, resting on the table: the same solid turned 90 degrees.
+  const Solid upright = Cylinder(0.03, 0.12);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 2, Vec3::UnitY()).toRotationMatrix();
+  const Vec3 offset(-0.06, 0, 0.03);  // the upright base centre goes here: centred on x = 0, side touching z = 0
+  Solid lying;
+  lying.centre = Vec3(0, 0, 0.03);
+  lying.intersect = [=](const Vec3& o, const Vec3& d) {
+    Hit h = upright.intersect(R.transpose() * (o - offset), R.transpose() * d);
+    h.normal = R * h.normal;
+    return h;
+  };
+  lying.sdf = [=](const Vec3& p) { return upright.sdf(R.transpose() * (p - offset)); };
+  const View v = Render(lying, Vec3(0, 0, 0.03), 0.6, 40, 60);
+  const CompletionResult r = CompleteCluster(v.points, v.normals, Vec3::Zero(), v.support);
+  ASSERT_EQ(r.shape, CompletionShape::kCylinder) << r.reason;
+  EXPECT_NEAR(r.radius_m, 0.03, 0.0005);
+  EXPECT_LT(AngleDeg(v.DirToWorld(r.axis), Vec3::UnitX()), 0.5);
+  EXPECT_NEAR(r.length_m, 0.12, 0.003);
+  ExpectHiddenSurface(r, v, lying, 0.002);
+}
+
+TEST(Completion, BoxHiddenFacesAtTheirTruePositions) {
+  const Vec3 size(0.06, 0.15, 0.10);
+  const double yaw = 30 * M_PI / 180;
+  const Solid solid = Box(size, yaw);
+  const View v = Render(solid, Vec3(0, 0, 0.05), 0.6, 35, 10);
+  const CompletionResult r = CompleteCluster(v.points, v.normals, Vec3::Zero(), v.support);
+  ASSERT_EQ(r.shape, CompletionShape::kBox) << r.reason;
+  EXPECT_GT(r.inlier_fraction, 0.95);
+  const Vec3 centre = v.ToWorld(r.center_m);
+  EXPECT_LT((centre - Vec3(0, 0, 0.05)).norm(), 0.002) << centre.transpose();
+  // Each true axis matches one fitted axis, with its edge length.
+  const Eigen::Matrix3d R_true = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
+  for (int k = 0; k < 3; ++k) {
+    int match = -1;
+    for (int j = 0; j < 3; ++j)
+      if (AngleDeg(v.DirToWorld(r.rotation.col(j)), R_true.col(k)) < 1.0) match = j;
+    ASSERT_GE(match, 0) << "true axis " << k;
+    EXPECT_NEAR(r.extent_m[match], size[k], 0.003) << "axis " << k;
+  }
+  EXPECT_NEAR(r.rotation.determinant(), 1.0, 1e-9);
+  ExpectHiddenSurface(r, v, solid, 0.002);
+  // The two back side faces are generated, the seen top and the bottom are not.
+  int per_face[3][2] = {};
+  for (Eigen::Index i = 0; i < r.points.cols(); ++i) {
+    const Vec3 n = R_true.transpose() * v.DirToWorld(r.normals.col(i));
+    for (int k = 0; k < 3; ++k)
+      if (std::abs(n[k]) > 0.99) ++per_face[k][n[k] > 0];
+  }
+  const Vec3 cam_box = R_true.transpose() * (v.p_WB - Vec3(0, 0, 0.05));
+  for (int k = 0; k < 2; ++k) {
+    const int back = cam_box[k] > 0 ? 0 : 1;
+    const double area = size[(k + 1) % 2] * size.z();  // side face k: the other side edge times the height
+    EXPECT_GT(per_face[k][back], 0.8 * area / (0.003 * 0.003)) << "back face of axis " << k;
+    EXPECT_EQ(per_face[k][1 - back], 0) << "seen face of axis " << k;
+  }
+  EXPECT_EQ(per_face[2][0] + per_face[2][1], 0);
+}
+
+TEST(Completion, SphereOnTheTable) {
+  const Solid solid = Sphere(0.04, Vec3(0, 0, 0.04));
+  const View v = Render(solid, Vec3(0, 0, 0.04), 0.6, 30, 0, 0.001);
+  const CompletionResult r = CompleteCluster(v.points, EstimatedNormals(v), Vec3::Zero(), v.support);
+  ASSERT_EQ(r.shape, CompletionShape::kSphere) << r.reason;
+  EXPECT_NEAR(r.radius_m, 0.04, 0.001);
+  EXPECT_LT((v.ToWorld(r.center_m) - Vec3(0, 0, 0.04)).norm(), 0.0015);
+  ExpectHiddenSurface(r, v, solid, 0.002);
+  // About half the sphere is hidden from one view (53 % from 0.6 m), less the
+  // bit resting on the table: at least 45 % of its area is generated.
+  EXPECT_GT(r.points.cols(), 0.45 * 4 * M_PI * 0.04 * 0.04 / (0.003 * 0.003));
+}
+
+TEST(Completion, SphereWithoutSupportPlane) {
+  const Solid solid = Sphere(0.05, Vec3(0.1, 0, 0.2));
+  const View v = Render(solid, Vec3(0.1, 0, 0.2), 0.7, 10, 45);
+  const CompletionResult r = CompleteCluster(v.points, v.normals, Vec3::Zero(), std::nullopt);
+  ASSERT_EQ(r.shape, CompletionShape::kSphere) << r.reason;
+  EXPECT_NEAR(r.radius_m, 0.05, 0.0005);
+  ExpectHiddenSurface(r, v, solid, 0.002);
+}
+
+// The visibility check on the cylinder view: the plane through the axis facing
+// the camera is consistent; planes that would put mirrored points in front of
+// the observed surface, or beside its silhouette, are rejected.
+TEST(Completion, MirrorVisibilityAcceptsTrueRejectsFalse) {
+  const Solid solid = Cylinder(kRadius, kHeight);
+  const View v = Render(solid, Vec3(0, 0, 0.05), 0.6, 35, 0);
+  const CompletionOptions o;
+  const Vec3 m_W = Vec3(v.p_WB.x(), v.p_WB.y(), 0).normalized();  // horizontal, towards the camera
+  const Vec3 m_B = v.R_WB.transpose() * m_W;
+  // Plane m_W . x_W = s  ->  m_B . p_B + (m_W . p_WB - s) = 0.
+  auto score = [&](double s) {
+    return ScoreMirrorPlane(v.points, v.normals, Vec3::Zero(), m_B, m_W.dot(v.p_WB) - s, o);
+  };
+  const MirrorScore truth = score(0.0);
+  EXPECT_TRUE(truth.accepted);
+  EXPECT_LT(truth.violation_fraction, 0.02);
+  EXPECT_GT(truth.behind_fraction, 0.5);
+  const MirrorScore in_front = score(0.08);  // between the camera and the object
+  EXPECT_FALSE(in_front.accepted);
+  EXPECT_GT(in_front.violation_fraction, 0.5);
+  const MirrorScore far_behind = score(-0.05);
+  EXPECT_FALSE(far_behind.accepted);
+  EXPECT_GT(far_behind.violation_fraction, 0.2);
+}
+
+TEST(Completion, SymmetryMirrorsTheCylinderAboutItsAxis) {
+  const Solid solid = Cylinder(kRadius, kHeight);
+  const View v = Render(solid, Vec3(0, 0, 0.05), 0.6, 35, 20);
+  CompletionOptions o;
+  o.method = CompletionMethod::kSymmetry;
+  const CompletionResult r = CompleteCluster(v.points, v.normals, Vec3::Zero(), v.support, o);
+  ASSERT_EQ(r.shape, CompletionShape::kMirror) << r.reason;
+  const Vec3 m = v.DirToWorld(r.mirror_normal);
+  EXPECT_LT(std::abs(m.z()), 1e-9);  // perpendicular to the table
+  // Mirror plane near the axis: its distance from the axis (world origin).
+  const double offset_W = r.mirror_offset_m - m.dot(v.p_WB);  // m . x_W + offset_W = 0
+  EXPECT_LT(std::abs(offset_W), 0.004);
+  EXPECT_LE(r.violation_fraction, o.max_violation_fraction);
+  int near = 0;
+  for (Eigen::Index i = 0; i < r.points.cols(); ++i) near += std::abs(solid.sdf(v.ToWorld(r.points.col(i)))) < 0.005;
+  EXPECT_GT(r.points.cols(), 0.4 * v.points.cols());
+  EXPECT_GT(near, 0.95 * r.points.cols());
+}
+
+TEST(Completion, AutoFallsBackToSymmetryWhenNoPrimitiveFits) {
+  // A bottle: a body (radius 3.5 cm, 7 cm tall) under a neck (radius 1.5 cm,
+  // 7 cm more). No single cylinder, box or sphere explains 80 % of it.
+  const Solid body = Cylinder(0.035, 0.07), neck_at_origin = Cylinder(0.015, 0.07);
+  const Vec3 lift(0, 0, 0.07);
+  Solid bottle;
+  bottle.centre = Vec3(0, 0, 0.05);
+  bottle.intersect = [=](const Vec3& o, const Vec3& d) {
+    const Hit a = body.intersect(o, d), b = neck_at_origin.intersect(o - lift, d);
+    if (a.t < 0) return b;
+    if (b.t < 0) return a;
+    return a.t < b.t ? a : b;
+  };
+  bottle.sdf = [=](const Vec3& p) { return std::min(body.sdf(p), neck_at_origin.sdf(p - lift)); };
+  const View v = Render(bottle, Vec3(0, 0, 0.07), 0.6, 35, 0);
+  const CompletionResult r = CompleteCluster(v.points, v.normals, Vec3::Zero(), v.support);
+  ASSERT_EQ(r.shape, CompletionShape::kMirror) << r.reason;
+  EXPECT_NE(r.reason.find("no primitive accepted"), std::string::npos) << r.reason;
+  int near = 0;
+  for (Eigen::Index i = 0; i < r.points.cols(); ++i) near += std::abs(bottle.sdf(v.ToWorld(r.points.col(i)))) < 0.003;
+  EXPECT_GT(r.points.cols(), 0.4 * v.points.cols());
+  EXPECT_GT(near, 0.95 * r.points.cols());
+}
+
+TEST(Completion, RefusesThinSheet) {
+  // A flat 10 x 10 cm card facing the camera, 1 mm noise.
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.0005);
+  Eigen::Matrix3Xd p(3, 2500), n(3, 2500);
+  for (int i = 0; i < 50; ++i)
+    for (int j = 0; j < 50; ++j) {
+      p.col(i * 50 + j) = Vec3(-0.05 + 0.002 * i, -0.05 + 0.002 * j, 0.6 + noise(rng));
+      n.col(i * 50 + j) = Vec3(0, 0, -1);
+    }
+  const CompletionResult r = CompleteCluster(p, n, Vec3::Zero(), std::nullopt);
+  EXPECT_EQ(r.shape, CompletionShape::kNone);
+  EXPECT_NE(r.reason.find("thin sheet"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.points.cols(), 0);
+}
+
+TEST(Completion, RefusesTooFewOrNonFinitePoints) {
+  const Solid solid = Sphere(0.04, Vec3(0, 0, 0.04));
+  const View v = Render(solid, Vec3(0, 0, 0.04), 0.6, 30, 0);
+  const CompletionResult small =
+      CompleteCluster(v.points.leftCols(60), v.normals.leftCols(60), Vec3::Zero(), v.support);
+  EXPECT_EQ(small.shape, CompletionShape::kNone);
+  EXPECT_NE(small.reason.find("too few usable points: 60"), std::string::npos) << small.reason;
+  // All but 80 points corrupt (NaN, infinite or absurd coordinates, NaN normals).
+  Eigen::Matrix3Xd p = v.points, n = v.normals;
+  for (Eigen::Index i = 80; i < p.cols(); ++i) {
+    if (i % 3 == 0) p(0, i) = std::nan("");
+    else if (i % 3 == 1) p(1, i) = 1e30;
+    else n(2, i) = std::numeric_limits<double>::infinity();
+  }
+  const CompletionResult bad = CompleteCluster(p, n, Vec3::Zero(), v.support);
+  EXPECT_EQ(bad.shape, CompletionShape::kNone);
+  EXPECT_EQ(bad.num_used, 80);
+  EXPECT_NE(bad.reason.find("too few usable points: 80"), std::string::npos) << bad.reason;
+  // The same corrupt columns among enough good ones are skipped, not fatal.
+  Eigen::Matrix3Xd p2 = v.points, n2 = v.normals;
+  for (Eigen::Index i = 0; i < p2.cols(); i += 50) p2(2, i) = std::nan("");
+  const CompletionResult ok = CompleteCluster(p2, n2, Vec3::Zero(), v.support);
+  EXPECT_EQ(ok.shape, CompletionShape::kSphere) << ok.reason;
+  CompletionOptions none;
+  none.method = CompletionMethod::kNone;
+  EXPECT_EQ(CompleteCluster(v.points, v.normals, Vec3::Zero(), v.support, none).shape, CompletionShape::kNone);
+}
+
+TEST(Completion, BadArgumentsThrowNamingTheField) {
+  const Eigen::Matrix3Xd p = Eigen::Matrix3Xd::Random(3, 200), n = Eigen::Matrix3Xd::Random(3, 200);
+  auto throws_with = [&](const CompletionOptions& o, const std::string& field) {
+    try {
+      CompleteCluster(p, n, Vec3::Zero(), std::nullopt, o);
+      ADD_FAILURE() << field << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("'" + field + "'"), std::string::npos) << e.what();
+    }
+  };
+  CompletionOptions o;
+  o.inlier_distance_m = 0;
+  throws_with(o, "inlier_distance_m");
+  o = {};
+  o.min_inlier_fraction = 1.5;
+  throws_with(o, "min_inlier_fraction");
+  o = {};
+  o.max_radius_m = o.min_radius_m;
+  throws_with(o, "max_radius_m");
+  o = {};
+  o.point_spacing_m = std::nan("");
+  throws_with(o, "point_spacing_m");
+  o = {};
+  o.max_violation_fraction = 1.0;
+  throws_with(o, "max_violation_fraction");
+  EXPECT_THROW(CompleteCluster(p, n.leftCols(199), Vec3::Zero(), std::nullopt), std::invalid_argument);
+  EXPECT_THROW(CompleteCluster(p, n, Vec3(std::nan(""), 0, 0), std::nullopt), std::invalid_argument);
+  EXPECT_THROW(CompleteCluster(p, n, Vec3::Zero(), SupportPlane{Vec3::Zero(), 0.0}), std::invalid_argument);
+  EXPECT_THROW(SupportPlane::FromPlaneResult(PlaneResult{}), std::invalid_argument);
+}
+
+TEST(Completion, SameInputSameOutput) {
+  const Solid solid = Box(Vec3(0.06, 0.15, 0.10), 0.4);
+  const View v = Render(solid, Vec3(0, 0, 0.05), 0.6, 40, 0, 0.001, 3);
+  const Eigen::Matrix3Xd normals = EstimatedNormals(v);
+  for (CompletionMethod method : {CompletionMethod::kAuto, CompletionMethod::kSymmetry}) {
+    CompletionOptions o;
+    o.method = method;
+    const CompletionResult a = CompleteCluster(v.points, normals, Vec3::Zero(), v.support, o);
+    const CompletionResult b = CompleteCluster(v.points, normals, Vec3::Zero(), v.support, o);
+    ASSERT_NE(a.shape, CompletionShape::kNone) << ToString(method) << ": " << a.reason;
+    EXPECT_EQ(a.shape, b.shape);
+    ASSERT_EQ(a.points.cols(), b.points.cols());
+    EXPECT_TRUE(a.points == b.points) << ToString(method);
+    EXPECT_TRUE(a.normals == b.normals) << ToString(method);
+    EXPECT_EQ(a.inlier_fraction, b.inlier_fraction);
+  }
+  // Another seed draws other RANSAC samples but finds the same box.
+  CompletionOptions o2;
+  o2.seed = 77;
+  const CompletionResult a = CompleteCluster(v.points, normals, Vec3::Zero(), v.support);
+  const CompletionResult c = CompleteCluster(v.points, normals, Vec3::Zero(), v.support, o2);
+  ASSERT_EQ(a.shape, CompletionShape::kBox) << a.reason;
+  ASSERT_EQ(c.shape, CompletionShape::kBox) << c.reason;
+  EXPECT_LT((a.center_m - c.center_m).norm(), 0.002);
+}
+
+}  // namespace
+}  // namespace graspeval::perception
+namespace graspeval::perception {
+TEST(CompletionDebug, DISABLED_Report) {
+  auto run = [](const char* name, const Solid& solid, const View& v, const Eigen::Matrix3Xd& normals, CompletionMethod m) {
+    CompletionOptions o;
+    o.method = m;
+    CompletionResult r;
+    const int reps = 20;
+    auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < reps; ++i) r = CompleteCluster(v.points, normals, Vec3::Zero(), v.support, o);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / reps;
+    double maxd = 0, sum = 0;
+    for (Eigen::Index i = 0; i < r.points.cols(); ++i) {
+      const double d = std::abs(solid.sdf(v.ToWorld(r.points.col(i))));
+      maxd = std::max(maxd, d);
+      sum += d;
+    }
+    printf("%-28s n=%5ld shape=%-8s %.2f ms  r=%.5f len=%.5f ext=%.4f %.4f %.4f frac=%.3f rms=%.5f gen=%ld maxdist=%.5f meandist=%.5f\n", name,
+           long(v.points.cols()), ToString(r.shape), ms, r.radius_m, r.length_m, r.extent_m[0], r.extent_m[1], r.extent_m[2],
+           r.inlier_fraction, r.rms_m, long(r.points.cols()), maxd, sum / std::max<Eigen::Index>(1, r.points.cols()));
+    if (r.shape == CompletionShape::kCylinder) {
+      const Vec3 c = v.ToWorld(r.center_m);
+      printf("   axis err %.4f deg, centre xy err %.5f, centre z %.5f\n", AngleDeg(v.DirToWorld(r.axis), Vec3::UnitZ()), c.head<2>().norm(), c.z());
+    }
+    if (r.shape == CompletionShape::kBox || r.shape == CompletionShape::kSphere) {
+      const Vec3 c = v.ToWorld(r.center_m);
+      printf("   centre %.5f %.5f %.5f\n", c.x(), c.y(), c.z());
+    }
+  };
+  const Solid cyl = Cylinder(kRadius, kHeight);
+  const View vc = Render(cyl, Vec3(0, 0, 0.05), 0.6, 35, 20);
+  const View vcn = Render(cyl, Vec3(0, 0, 0.05), 0.6, 40, -30, 0.001);
+  const Solid box = Box(Vec3(0.06, 0.15, 0.10), 30 * M_PI / 180);
+  const View vb = Render(box, Vec3(0, 0, 0.05), 0.6, 35, 10);
+  const View vbn = Render(box, Vec3(0, 0, 0.05), 0.6, 35, 10, 0.001);
+  const Solid sph = Sphere(0.04, Vec3(0, 0, 0.04));
+  const View vs = Render(sph, Vec3(0, 0, 0.04), 0.6, 30, 0, 0.001);
+  const View vsc = Render(sph, Vec3(0, 0, 0.04), 0.6, 30, 0);
+  run("cylinder clean", cyl, vc, vc.normals, CompletionMethod::kAuto);
+  run("cylinder 1mm est.normals", cyl, vcn, EstimatedNormals(vcn), CompletionMethod::kAuto);
+  run("box clean", box, vb, vb.normals, CompletionMethod::kAuto);
+  run("box 1mm est.normals", box, vbn, EstimatedNormals(vbn), CompletionMethod::kAuto);
+  run("sphere clean", sph, vsc, vsc.normals, CompletionMethod::kAuto);
+  run("sphere 1mm est.normals", sph, vs, EstimatedNormals(vs), CompletionMethod::kAuto);
+  run("cylinder symmetry", cyl, vc, vc.normals, CompletionMethod::kSymmetry);
+  run("cylinder 1mm symmetry", cyl, vcn, EstimatedNormals(vcn), CompletionMethod::kSymmetry);
+  run("box 1mm symmetry", box, vbn, EstimatedNormals(vbn), CompletionMethod::kSymmetry);
+}
+}  // namespace graspeval::perception
