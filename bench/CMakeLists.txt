@@ -4,6 +4,7 @@ add_executable(graspeval_bench
   bench_socp.cpp
   bench_mechanics.cpp
   bench_perception.cpp
+  bench_completion.cpp
   bench_collision.cpp
   bench_pipeline.cpp)
 target_link_libraries(graspeval_bench PRIVATE graspeval::graspeval benchmark::benchmark graspeval_warnings)

@@ -373,6 +373,55 @@ bool Acceptable(const char* shape, double fraction, double rms, const Completion
 // ---------------------------------------------------------------------------
 // Cylinder.
 
+// Gauss-Newton on all points near the side (distance and normal as in the
+// acceptance), reselected three times: RANSAC's model comes from a subset with
+// noisy normals, and PCL's refinement from that subset's inliers only, which
+// left millimetre radius errors at 1 mm depth noise.
+void RefineCylinder(const Cluster& c, const CompletionOptions& o, Vec3* a, Vec3* d, double* r) {
+  const double cos_max = std::cos(o.max_normal_angle_rad);
+  std::vector<int> idx;
+  for (int outer = 0; outer < 3; ++outer) {
+    idx.clear();
+    for (int i = 0; i < c.size(); ++i) {
+      const Vec3 q = c.p.col(i) - *a, radial = q - d->dot(q) * *d;
+      const double rho = radial.norm();
+      if (rho > 1e-12 && std::abs(rho - *r) <= o.inlier_distance_m && c.n.col(i).dot(radial) >= cos_max * rho)
+        idx.push_back(i);
+    }
+    if (idx.size() < 20) return;
+    for (int it = 0; it < 4; ++it) {
+      // Axis point at the inliers' mean height keeps the tilt terms small.
+      Vec3 mean = Vec3::Zero();
+      for (int i : idx) mean += c.p.col(i);
+      mean /= double(idx.size());
+      *a += d->dot(mean - *a) * *d;
+      const Vec3 u = Perpendicular(*d), w = d->cross(u);
+      Eigen::Matrix<double, 5, 5> jtj = Eigen::Matrix<double, 5, 5>::Zero();
+      Eigen::Matrix<double, 5, 1> jtf = Eigen::Matrix<double, 5, 1>::Zero();
+      for (int i : idx) {
+        const Vec3 q = c.p.col(i) - *a;
+        const double t = d->dot(q);
+        const Vec3 radial = q - t * *d;
+        const double rho = radial.norm();
+        if (!(rho > 1e-12)) continue;
+        const Vec3 e = radial / rho;
+        // d rho / d(shift of a along u, w), d(tilt of d towards u, w), d r.
+        Eigen::Matrix<double, 5, 1> j;
+        j << -e.dot(u), -e.dot(w), -t * e.dot(u), -t * e.dot(w), -1.0;
+        jtj += j * j.transpose();
+        jtf += j * (rho - *r);
+      }
+      jtj.diagonal() *= 1.0 + 1e-9;  // keeps a degenerate (all-coplanar) set solvable
+      const Eigen::Matrix<double, 5, 1> step = jtj.ldlt().solve(-jtf);
+      if (!step.allFinite()) return;
+      *a += step[0] * u + step[1] * w;
+      *d = (*d + step[2] * u + step[3] * w).normalized();
+      *r += step[4];
+      if (step.norm() < 1e-9) break;
+    }
+  }
+}
+
 Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near, const CompletionOptions& o) {
   using Model = Seeded<pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal>>;
   auto model = std::make_shared<Model>(s.cloud);
@@ -382,9 +431,10 @@ Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near, con
   model->Seed(StageSeed(o.seed, 1));
   Eigen::VectorXf coef;
   if (!RunRansac(model, o, &coef)) return Fail("cylinder: RANSAC found no model");
-  const Vec3 a = coef.head<3>().cast<double>() + c.centroid;
+  Vec3 a = coef.head<3>().cast<double>() + c.centroid;
   Vec3 d = coef.segment<3>(3).cast<double>().normalized();
-  const double r = double(coef[6]);
+  double r = double(coef[6]);
+  RefineCylinder(c, o, &a, &d, &r);
   if (!(r >= o.min_radius_m && r <= o.max_radius_m)) return Fail("cylinder: radius " + Fmt(r) + " m outside the limits");
 
   bool standing = false;

@@ -122,8 +122,11 @@ struct CompletionOptions {
   /// Without a support plane only the plane perpendicular to the mean view ray
   /// is tried.
   int symmetry_orientations = 12;
-  /// Step of the plane offsets tried, metres (> 0); the offsets span the
-  /// observed points' 2nd to 98th percentile along the plane normal.
+  /// Step of the plane offsets tried, metres (> 0). The coarse search tries
+  /// offsets 3 steps apart over the observed points' 2nd to 98th percentile
+  /// along the plane normal, then refines (angle, offset in steps), and takes
+  /// the middle of the fewest-violation offsets within 3 steps (a third of a
+  /// step apart, scored on all points).
   double symmetry_offset_step_m = 0.003;
   /// Angular bin of the virtual range image, radians (>= 0; 0 = about two
   /// point spacings, from the observed density).
@@ -196,6 +199,22 @@ struct CompletionResult {
 /// are left out. `viewpoint_B` is the sensor origin. With `support` the object
 /// is taken to rest on that plane: cylinders stand or lie on it, boxes sit on a
 /// face, mirror planes are perpendicular to it, and nothing is generated below it.
+///
+/// Symmetry: candidate planes stand on the support plane (their normal is
+/// perpendicular to it, symmetry_orientations angles from the horizontal view
+/// direction). Each is scored by mirroring the points (and normals) and looking
+/// them up in a virtual range image of the observed points around the mean view
+/// ray: a mirrored point closer to the sensor than the observed surface in its
+/// bin by more than visibility_tolerance_m, or outside the observed silhouette,
+/// is in seen free space. Among planes putting at least min_behind_fraction
+/// behind the observed surface, the one with the fewest such violations wins,
+/// ties going to the deeper completion; it must then pass
+/// max_violation_fraction. Only the mirrored points behind the observed
+/// surface are returned. Without a support plane, only planes perpendicular to
+/// the mean view ray are tried; their depth is bounded by visibility from the
+/// front only (mirrored rim points leave the silhouette), so the plane is the
+/// deepest consistent one within the observed depth range: a rough guess,
+/// about the depth of the silhouette rim.
 ///
 /// Refusals (shape kNone with a reason): method kNone; fewer than min_points
 /// usable points; a thin sheet (sheet_fraction); no primitive or mirror plane
