@@ -33,8 +33,8 @@ struct Case {
 const std::vector<Case>& Cases() {
   static const std::vector<Case> cases = [] {
     std::vector<Case> out;
-    auto add = [&](const char* name, const test::Solid& solid, const Vec3& target, double elevation_deg,
-                   CompletionMethod method) {
+    auto add = [&](const char* name, const test::Solid& solid, const Vec3& target,
+                   double elevation_deg, CompletionMethod method) {
       Case c{name, solid, test::Render(solid, target, 0.6, elevation_deg, 20, 0.001), {}, method};
       Cloud cloud;
       cloud.points = c.view.points;
@@ -46,9 +46,12 @@ const std::vector<Case>& Cases() {
       out.push_back(std::move(c));
     };
     add("cylinder", test::Cylinder(0.036, 0.10), Vec3(0, 0, 0.05), 35, CompletionMethod::kAuto);
-    add("box", test::Box(Vec3(0.06, 0.15, 0.10), 0.5), Vec3(0, 0, 0.05), 40, CompletionMethod::kAuto);
-    add("sphere", test::Sphere(0.04, Vec3(0, 0, 0.04)), Vec3(0, 0, 0.04), 35, CompletionMethod::kAuto);
-    add("box_symmetry", test::Box(Vec3(0.06, 0.15, 0.10), 0.5), Vec3(0, 0, 0.05), 40, CompletionMethod::kSymmetry);
+    add("box", test::Box(Vec3(0.06, 0.15, 0.10), 0.5), Vec3(0, 0, 0.05), 40,
+        CompletionMethod::kAuto);
+    add("sphere", test::Sphere(0.04, Vec3(0, 0, 0.04)), Vec3(0, 0, 0.04), 35,
+        CompletionMethod::kAuto);
+    add("box_symmetry", test::Box(Vec3(0.06, 0.15, 0.10), 0.5), Vec3(0, 0, 0.05), 40,
+        CompletionMethod::kSymmetry);
     return out;
   }();
   return cases;
@@ -75,7 +78,8 @@ void BM_CompleteCluster(benchmark::State& state) {
   state.counters["shape_ok"] = r.shape == CompletionShape::kNone ? 0 : 1;
   state.counters["inlier_fraction"] = r.inlier_fraction;
   state.counters["max_dist_mm"] = 1e3 * max_d;
-  state.counters["mean_dist_mm"] = r.points.cols() > 0 ? 1e3 * sum_d / double(r.points.cols()) : 0.0;
+  state.counters["mean_dist_mm"] =
+      r.points.cols() > 0 ? 1e3 * sum_d / double(r.points.cols()) : 0.0;
 }
 
 }  // namespace

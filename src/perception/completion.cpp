@@ -32,27 +32,37 @@ namespace graspeval::perception {
 
 const char* ToString(CompletionShape shape) {
   switch (shape) {
-    case CompletionShape::kNone: return "none";
-    case CompletionShape::kCylinder: return "cylinder";
-    case CompletionShape::kBox: return "box";
-    case CompletionShape::kSphere: return "sphere";
-    case CompletionShape::kMirror: return "mirror";
+    case CompletionShape::kNone:
+      return "none";
+    case CompletionShape::kCylinder:
+      return "cylinder";
+    case CompletionShape::kBox:
+      return "box";
+    case CompletionShape::kSphere:
+      return "sphere";
+    case CompletionShape::kMirror:
+      return "mirror";
   }
   return "unknown";
 }
 
 const char* ToString(CompletionMethod method) {
   switch (method) {
-    case CompletionMethod::kNone: return "none";
-    case CompletionMethod::kPrimitive: return "primitive";
-    case CompletionMethod::kSymmetry: return "symmetry";
-    case CompletionMethod::kAuto: return "auto";
+    case CompletionMethod::kNone:
+      return "none";
+    case CompletionMethod::kPrimitive:
+      return "primitive";
+    case CompletionMethod::kSymmetry:
+      return "symmetry";
+    case CompletionMethod::kAuto:
+      return "auto";
   }
   return "unknown";
 }
 
 SupportPlane SupportPlane::FromPlaneResult(const PlaneResult& plane) {
-  if (!plane.found) throw std::invalid_argument("SupportPlane::FromPlaneResult: the plane was not found");
+  if (!plane.found)
+    throw std::invalid_argument("SupportPlane::FromPlaneResult: the plane was not found");
   return SupportPlane{plane.normal, plane.offset_m};
 }
 
@@ -70,8 +80,10 @@ void CompletionOptions::Validate() const {
     case CompletionMethod::kNone:
     case CompletionMethod::kPrimitive:
     case CompletionMethod::kSymmetry:
-    case CompletionMethod::kAuto: break;
-    default: bad("method", "unknown value");
+    case CompletionMethod::kAuto:
+      break;
+    default:
+      bad("method", "unknown value");
   }
   positive(inlier_distance_m, "inlier_distance_m");
   fraction(min_inlier_fraction, "min_inlier_fraction");
@@ -82,18 +94,24 @@ void CompletionOptions::Validate() const {
   positive(occlusion_gap_m, "occlusion_gap_m");
   if (max_fit_points < 50) bad("max_fit_points", "must be >= 50");
   if (max_iterations < 1) bad("max_iterations", "must be >= 1");
-  if (!(normal_distance_weight >= 0 && normal_distance_weight < 1)) bad("normal_distance_weight", "must be in [0, 1)");
-  if (!(max_normal_angle_rad > 0 && max_normal_angle_rad <= M_PI / 2)) bad("max_normal_angle_rad", "must be in (0, pi/2]");
+  if (!(normal_distance_weight >= 0 && normal_distance_weight < 1))
+    bad("normal_distance_weight", "must be in [0, 1)");
+  if (!(max_normal_angle_rad > 0 && max_normal_angle_rad <= M_PI / 2))
+    bad("max_normal_angle_rad", "must be in (0, pi/2]");
   positive(min_radius_m, "min_radius_m");
   positive(max_radius_m, "max_radius_m");
   if (!(max_radius_m > min_radius_m)) bad("max_radius_m", "must be > min_radius_m");
-  if (!(max_axis_angle_rad > 0 && max_axis_angle_rad <= M_PI / 4)) bad("max_axis_angle_rad", "must be in (0, pi/4]");
-  if (!(min_face_fraction > 0 && min_face_fraction < 1)) bad("min_face_fraction", "must be in (0, 1)");
+  if (!(max_axis_angle_rad > 0 && max_axis_angle_rad <= M_PI / 4))
+    bad("max_axis_angle_rad", "must be in (0, pi/4]");
+  if (!(min_face_fraction > 0 && min_face_fraction < 1))
+    bad("min_face_fraction", "must be in (0, 1)");
   if (symmetry_orientations < 1) bad("symmetry_orientations", "must be >= 1");
   positive(symmetry_offset_step_m, "symmetry_offset_step_m");
-  if (!(visibility_bin_rad >= 0) || !std::isfinite(visibility_bin_rad)) bad("visibility_bin_rad", "must be finite and >= 0");
+  if (!(visibility_bin_rad >= 0) || !std::isfinite(visibility_bin_rad))
+    bad("visibility_bin_rad", "must be finite and >= 0");
   positive(visibility_tolerance_m, "visibility_tolerance_m");
-  if (!(max_violation_fraction >= 0 && max_violation_fraction < 1)) bad("max_violation_fraction", "must be in [0, 1)");
+  if (!(max_violation_fraction >= 0 && max_violation_fraction < 1))
+    bad("max_violation_fraction", "must be in [0, 1)");
   fraction(min_behind_fraction, "min_behind_fraction");
   if (max_score_points < 50) bad("max_score_points", "must be >= 50");
 }
@@ -119,7 +137,8 @@ std::vector<int> Subset(int n, int count, std::uint32_t seed) {
   std::iota(idx.begin(), idx.end(), 0);
   if (n <= count) return idx;
   std::mt19937 rng(seed);
-  for (int i = 0; i < count; ++i) std::swap(idx[std::size_t(i)], idx[std::size_t(i + int(rng() % std::uint32_t(n - i)))]);
+  for (int i = 0; i < count; ++i)
+    std::swap(idx[std::size_t(i)], idx[std::size_t(i + int(rng() % std::uint32_t(n - i)))]);
   idx.resize(std::size_t(count));
   std::sort(idx.begin(), idx.end());
   return idx;
@@ -156,22 +175,27 @@ struct Cluster {
 Cluster MakeCluster(PointsView points, NormalsView normals, const Vec3& viewpoint,
                     const std::optional<SupportPlane>& support, const char* caller) {
   if (normals.cols() != points.cols())
-    throw std::invalid_argument(std::string(caller) + ": normals have " + std::to_string(normals.cols()) +
-                                " columns, points " + std::to_string(points.cols()));
-  if (!viewpoint.allFinite()) throw std::invalid_argument(std::string(caller) + ": viewpoint_B is not finite");
+    throw std::invalid_argument(std::string(caller) + ": normals have " +
+                                std::to_string(normals.cols()) + " columns, points " +
+                                std::to_string(points.cols()));
+  if (!viewpoint.allFinite())
+    throw std::invalid_argument(std::string(caller) + ": viewpoint_B is not finite");
   Cluster c;
   c.viewpoint = viewpoint;
   if (support) {
     const double len = support->normal.norm();
     if (!support->normal.allFinite() || !std::isfinite(support->offset_m) || !(len > 1e-12))
-      throw std::invalid_argument(std::string(caller) + ": support plane must have a finite non-zero normal and a finite offset");
+      throw std::invalid_argument(
+          std::string(caller) +
+          ": support plane must have a finite non-zero normal and a finite offset");
     c.support = Support{support->normal / len, support->offset_m / len};
   }
   std::vector<int> use;
   use.reserve(std::size_t(points.cols()));
   for (Eigen::Index i = 0; i < points.cols(); ++i) {
     const double len = normals.col(i).norm();
-    if (internal::UsablePoint(points.col(i)) && std::isfinite(len) && len > 1e-9) use.push_back(int(i));
+    if (internal::UsablePoint(points.col(i)) && std::isfinite(len) && len > 1e-9)
+      use.push_back(int(i));
   }
   c.p.resize(3, Eigen::Index(use.size()));
   c.n.resize(3, Eigen::Index(use.size()));
@@ -192,7 +216,8 @@ class NearObserved {
   NearObserved(const Eigen::Matrix3Xd& p, double radius_m) : r_(radius_m) {
     origin_ = p.cols() > 0 ? Vec3(p.rowwise().minCoeff()) : Vec3::Zero();
     std::vector<std::pair<std::uint64_t, int>> order(static_cast<std::size_t>(p.cols()));
-    for (Eigen::Index i = 0; i < p.cols(); ++i) order[std::size_t(i)] = {Key(Cell(p.col(i))), int(i)};
+    for (Eigen::Index i = 0; i < p.cols(); ++i)
+      order[std::size_t(i)] = {Key(Cell(p.col(i))), int(i)};
     std::sort(order.begin(), order.end());
     keys_.reserve(order.size());
     for (std::size_t j = 0; j < order.size(); ++j) {
@@ -225,7 +250,9 @@ class NearObserved {
   Eigen::Array3d Cell(const Vec3& x) const { return ((x - origin_) / r_).array().floor(); }
   static std::uint64_t Key(const Eigen::Array3d& c) {
     constexpr std::uint64_t kMask = (1u << 21) - 1;
-    auto wrap = [](double v) { return std::uint64_t(std::int64_t(std::clamp(v, -4e18, 4e18))) & kMask; };
+    auto wrap = [](double v) {
+      return std::uint64_t(std::int64_t(std::clamp(v, -4e18, 4e18))) & kMask;
+    };
     return (wrap(c.x()) << 42) | (wrap(c.y()) << 21) | wrap(c.z());
   }
 
@@ -295,12 +322,16 @@ class Seeded : public Model {
   bool isSampleGood(const pcl::Indices& samples) const override {
     if (samples.size() != this->sample_size_) return false;
     const auto& cloud = *this->input_;
-    auto p = [&](std::size_t k) { return Eigen::Vector3f(cloud[std::size_t(samples[k])].getVector3fMap()); };
+    auto p = [&](std::size_t k) {
+      return Eigen::Vector3f(cloud[std::size_t(samples[k])].getVector3fMap());
+    };
     for (std::size_t a = 0; a < samples.size(); ++a)
       for (std::size_t b = a + 1; b < samples.size(); ++b)
         if ((p(a) - p(b)).cwiseAbs().maxCoeff() <= 1e-6f) return false;
     if (samples.size() >= 3 && (p(1) - p(0)).cross(p(2) - p(0)).stableNorm() < 1e-5f) return false;
-    if (samples.size() >= 4 && std::abs((p(3) - p(0)).dot((p(1) - p(0)).cross(p(2) - p(0)))) < 1e-9f) return false;
+    if (samples.size() >= 4 &&
+        std::abs((p(3) - p(0)).dot((p(1) - p(0)).cross(p(2) - p(0)))) < 1e-9f)
+      return false;
     return true;
   }
 };
@@ -329,8 +360,8 @@ PclSet MakePclSet(const Cluster& c, const std::vector<int>& idx) {
 
 // RANSAC then PCL's least-squares refinement on the RANSAC inliers. False when
 // no model was found.
-bool RunRansac(const pcl::SampleConsensusModel<pcl::PointXYZ>::Ptr& model, const CompletionOptions& o,
-               Eigen::VectorXf* coefficients) {
+bool RunRansac(const pcl::SampleConsensusModel<pcl::PointXYZ>::Ptr& model,
+               const CompletionOptions& o, Eigen::VectorXf* coefficients) {
   pcl::RandomSampleConsensus<pcl::PointXYZ> sac(model, o.inlier_distance_m);
   sac.setMaxIterations(o.max_iterations);
   sac.setProbability(0.999);
@@ -358,13 +389,16 @@ Fit Fail(std::string why) {
 }
 
 // Common acceptance by explained share and residual.
-bool Acceptable(const char* shape, double fraction, double rms, const CompletionOptions& o, std::string* why) {
+bool Acceptable(const char* shape, double fraction, double rms, const CompletionOptions& o,
+                std::string* why) {
   if (!(fraction >= o.min_inlier_fraction)) {
-    *why = std::string(shape) + ": explains " + Fmt(fraction) + " of the points < min_inlier_fraction " + Fmt(o.min_inlier_fraction);
+    *why = std::string(shape) + ": explains " + Fmt(fraction) +
+           " of the points < min_inlier_fraction " + Fmt(o.min_inlier_fraction);
     return false;
   }
   if (!(rms <= o.max_rms_m)) {
-    *why = std::string(shape) + ": rms " + Fmt(rms * 1e3) + " mm > max_rms_m " + Fmt(o.max_rms_m * 1e3) + " mm";
+    *why = std::string(shape) + ": rms " + Fmt(rms * 1e3) + " mm > max_rms_m " +
+           Fmt(o.max_rms_m * 1e3) + " mm";
     return false;
   }
   return true;
@@ -385,7 +419,8 @@ void RefineCylinder(const Cluster& c, const CompletionOptions& o, Vec3* a, Vec3*
     for (int i = 0; i < c.size(); ++i) {
       const Vec3 q = c.p.col(i) - *a, radial = q - d->dot(q) * *d;
       const double rho = radial.norm();
-      if (rho > 1e-12 && std::abs(rho - *r) <= o.inlier_distance_m && c.n.col(i).dot(radial) >= cos_max * rho)
+      if (rho > 1e-12 && std::abs(rho - *r) <= o.inlier_distance_m &&
+          c.n.col(i).dot(radial) >= cos_max * rho)
         idx.push_back(i);
     }
     if (idx.size() < 20) return;
@@ -422,7 +457,8 @@ void RefineCylinder(const Cluster& c, const CompletionOptions& o, Vec3* a, Vec3*
   }
 }
 
-Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near, const CompletionOptions& o) {
+Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near,
+                const CompletionOptions& o) {
   using Model = Seeded<pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal>>;
   auto model = std::make_shared<Model>(s.cloud);
   model->setInputNormals(s.normals);
@@ -435,7 +471,8 @@ Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near, con
   Vec3 d = coef.segment<3>(3).cast<double>().normalized();
   double r = double(coef[6]);
   RefineCylinder(c, o, &a, &d, &r);
-  if (!(r >= o.min_radius_m && r <= o.max_radius_m)) return Fail("cylinder: radius " + Fmt(r) + " m outside the limits");
+  if (!(r >= o.min_radius_m && r <= o.max_radius_m))
+    return Fail("cylinder: radius " + Fmt(r) + " m outside the limits");
 
   bool standing = false;
   if (c.support) {
@@ -491,7 +528,8 @@ Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near, con
     // The object rests on the plane: its bottom is where the axis meets it.
     t_lo = -(c.support->up.dot(a) + c.support->offset) / c.support->up.dot(d);
   }
-  if (!(t_hi - t_lo > 2 * o.point_spacing_m)) return Fail("cylinder: observed length along the axis too short");
+  if (!(t_hi - t_lo > 2 * o.point_spacing_m))
+    return Fail("cylinder: observed length along the axis too short");
 
   int explained = 0;
   for (int i = 0; i < n; ++i) {
@@ -512,7 +550,8 @@ Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near, con
   }
   Fit f;
   f.result.inlier_fraction = double(explained) / n;
-  f.result.rms_m = explained > 0 ? std::sqrt(sum_sq / explained) : std::numeric_limits<double>::infinity();
+  f.result.rms_m =
+      explained > 0 ? std::sqrt(sum_sq / explained) : std::numeric_limits<double>::infinity();
   if (!Acceptable("cylinder", f.result.inlier_fraction, f.result.rms_m, o, &f.why)) return f;
 
   CompletionResult& res = f.result;
@@ -556,7 +595,8 @@ Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near, con
 // ---------------------------------------------------------------------------
 // Sphere.
 
-Fit FitSphere(const Cluster& c, const PclSet& s, const NearObserved& near, const CompletionOptions& o) {
+Fit FitSphere(const Cluster& c, const PclSet& s, const NearObserved& near,
+              const CompletionOptions& o) {
   // Without normals: counting is then several times cheaper (no arc cosine a
   // point), and the normals are checked in the acceptance below.
   using Model = Seeded<pcl::SampleConsensusModelSphere<pcl::PointXYZ>>;
@@ -567,21 +607,24 @@ Fit FitSphere(const Cluster& c, const PclSet& s, const NearObserved& near, const
   if (!RunRansac(model, o, &coef)) return Fail("sphere: RANSAC found no model");
   const Vec3 centre = coef.head<3>().cast<double>() + c.centroid;
   const double r = double(coef[3]);
-  if (!(r >= o.min_radius_m && r <= o.max_radius_m)) return Fail("sphere: radius " + Fmt(r) + " m outside the limits");
+  if (!(r >= o.min_radius_m && r <= o.max_radius_m))
+    return Fail("sphere: radius " + Fmt(r) + " m outside the limits");
   const double cos_max = std::cos(o.max_normal_angle_rad);
   int explained = 0;
   double sum_sq = 0;
   for (int i = 0; i < c.size(); ++i) {
     const Vec3 q = c.p.col(i) - centre;
     const double rho = q.norm();
-    if (rho > 1e-12 && std::abs(rho - r) <= o.inlier_distance_m && c.n.col(i).dot(q) >= cos_max * rho) {
+    if (rho > 1e-12 && std::abs(rho - r) <= o.inlier_distance_m &&
+        c.n.col(i).dot(q) >= cos_max * rho) {
       ++explained;
       sum_sq += (rho - r) * (rho - r);
     }
   }
   Fit f;
   f.result.inlier_fraction = double(explained) / c.size();
-  f.result.rms_m = explained > 0 ? std::sqrt(sum_sq / explained) : std::numeric_limits<double>::infinity();
+  f.result.rms_m =
+      explained > 0 ? std::sqrt(sum_sq / explained) : std::numeric_limits<double>::infinity();
   if (!Acceptable("sphere", f.result.inlier_fraction, f.result.rms_m, o, &f.why)) return f;
   CompletionResult& res = f.result;
   res.shape = CompletionShape::kSphere;
@@ -589,10 +632,12 @@ Fit FitSphere(const Cluster& c, const PclSet& s, const NearObserved& near, const
   res.radius_m = r;
   HiddenSurface hidden(c, near, o);
   // Fibonacci lattice: near-uniform spacing.
-  const int m = std::max(20, int(std::ceil(4 * M_PI * r * r / (o.point_spacing_m * o.point_spacing_m))));
+  const int m =
+      std::max(20, int(std::ceil(4 * M_PI * r * r / (o.point_spacing_m * o.point_spacing_m))));
   const double golden = M_PI * (3.0 - std::sqrt(5.0));
   for (int i = 0; i < m; ++i) {
-    const double z = 1.0 - 2.0 * (i + 0.5) / m, rho = std::sqrt(std::max(0.0, 1 - z * z)), phi = golden * i;
+    const double z = 1.0 - 2.0 * (i + 0.5) / m, rho = std::sqrt(std::max(0.0, 1 - z * z)),
+                 phi = golden * i;
     const Vec3 dir(rho * std::cos(phi), rho * std::sin(phi), z);
     hidden.Offer(centre + r * dir, dir);
   }
@@ -606,28 +651,32 @@ Fit FitSphere(const Cluster& c, const PclSet& s, const NearObserved& near, const
 
 struct Face {
   Vec3 normal = Vec3::Zero();  // outward unit
-  double position = 0;          // normal . p = position on the face
+  double position = 0;         // normal . p = position on the face
 };
 
 // Plane coefficients (centred coordinates) to an outward face: oriented like the
 // input normals of the cluster points near it.
-Face ToFace(const Eigen::VectorXf& coef, const Cluster& c, const std::vector<int>& idx, const CompletionOptions& o) {
+Face ToFace(const Eigen::VectorXf& coef, const Cluster& c, const std::vector<int>& idx,
+            const CompletionOptions& o) {
   Vec3 nrm = coef.head<3>().cast<double>();
   const double len = nrm.norm();
   nrm /= len;
   const double d = double(coef[3]) / len;  // nrm . (p - centroid) + d = 0
   double vote = 0;
   for (int i : idx)
-    if (std::abs(nrm.dot(c.p.col(i) - c.centroid) + d) <= o.inlier_distance_m) vote += c.n.col(i).dot(nrm);
+    if (std::abs(nrm.dot(c.p.col(i) - c.centroid) + d) <= o.inlier_distance_m)
+      vote += c.n.col(i).dot(nrm);
   Face f{nrm, nrm.dot(c.centroid) - d};
   if (vote < 0) f = Face{-nrm, -f.position};
   return f;
 }
 
-Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved& near, const CompletionOptions& o) {
+Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved& near,
+           const CompletionOptions& o) {
   const double tol = o.inlier_distance_m, cos_max = std::cos(o.max_normal_angle_rad);
   auto on_face = [&](int i, const Face& f) {
-    return std::abs(f.normal.dot(c.p.col(i)) - f.position) <= tol && c.n.col(i).dot(f.normal) >= cos_max;
+    return std::abs(f.normal.dot(c.p.col(i)) - f.position) <= tol &&
+           c.n.col(i).dot(f.normal) >= cos_max;
   };
   auto members = [&](const std::vector<int>& idx, const std::vector<Face>& faces, auto keep) {
     std::vector<int> out;
@@ -643,7 +692,8 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
 
   {  // Dominant face.
     const PclSet s = MakePclSet(c, subset);
-    using Model = Seeded<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>;  // normals checked per face below
+    using Model =
+        Seeded<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>;  // normals checked per face below
     auto model = std::make_shared<Model>(s.cloud);
     model->Seed(StageSeed(o.seed, 3));
     Eigen::VectorXf coef;
@@ -652,7 +702,8 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
   }
   {  // A second face perpendicular to the first (its normal at least 60 degrees from it).
     const Vec3 n0 = faces[0].normal;
-    const std::vector<int> rest = members(subset, faces, [&](int i) { return std::abs(c.n.col(i).dot(n0)) < 0.5; });
+    const std::vector<int> rest =
+        members(subset, faces, [&](int i) { return std::abs(c.n.col(i).dot(n0)) < 0.5; });
     if (int(rest.size()) < min_subset_face) return Fail("box: only one face observed");
     const PclSet s = MakePclSet(c, rest);
     // A plain plane model on the prefiltered points, the angle checked after:
@@ -665,7 +716,8 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
     if (!RunRansac(model, o, &coef)) return Fail("box: no second face");
     Face f = ToFace(coef, c, rest, o);
     if (std::abs(f.normal.dot(n0)) > std::sin(o.max_axis_angle_rad))
-      return Fail("box: second face " + Fmt(std::acos(std::min(1.0, std::abs(f.normal.dot(n0)))) * 180 / M_PI) +
+      return Fail("box: second face " +
+                  Fmt(std::acos(std::min(1.0, std::abs(f.normal.dot(n0)))) * 180 / M_PI) +
                   " deg from the first, not perpendicular");
     // Exactly perpendicular: the position is re-estimated below.
     f.normal = (f.normal - f.normal.dot(n0) * n0).normalized();
@@ -677,7 +729,8 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
   axes.col(2) = axes.col(0).cross(axes.col(1));
   {  // Optional third face along the remaining axis.
     const Vec3 n2 = axes.col(2);
-    const std::vector<int> rest = members(subset, faces, [&](int i) { return std::abs(c.n.col(i).dot(n2)) >= cos_max; });
+    const std::vector<int> rest =
+        members(subset, faces, [&](int i) { return std::abs(c.n.col(i).dot(n2)) >= cos_max; });
     if (int(rest.size()) >= min_subset_face) {
       const PclSet s = MakePclSet(c, rest);
       using Model = Seeded<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>;
@@ -685,7 +738,8 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
       model->Seed(StageSeed(o.seed, 5));
       Eigen::VectorXf coef;
       Face f;
-      if (RunRansac(model, o, &coef) && std::abs((f = ToFace(coef, c, rest, o)).normal.dot(n2)) >= std::cos(o.max_axis_angle_rad)) {
+      if (RunRansac(model, o, &coef) && std::abs((f = ToFace(coef, c, rest, o)).normal.dot(n2)) >=
+                                            std::cos(o.max_axis_angle_rad)) {
         const double sign = f.normal.dot(n2) >= 0 ? 1.0 : -1.0;
         faces.push_back(Face{sign * n2, sign * n2.dot(f.normal) * f.position});
       }
@@ -712,7 +766,8 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
   for (std::size_t f = 0; f < faces.size(); ++f) {
     int k = 0;
     for (int j = 1; j < 3; ++j)
-      if (std::abs(axes.col(j).dot(faces[f].normal)) > std::abs(axes.col(k).dot(faces[f].normal))) k = j;
+      if (std::abs(axes.col(j).dot(faces[f].normal)) > std::abs(axes.col(k).dot(faces[f].normal)))
+        k = j;
     const double sign = axes.col(k).dot(faces[f].normal) >= 0 ? 1.0 : -1.0;
     faces[f].normal = sign * axes.col(k);
     axis_of[f] = k;
@@ -765,14 +820,17 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
   for (std::size_t f = 0; f < seen.size(); ++f) {
     const int k = seen_axis[f];
     const double sign = seen[f].normal.dot(axes.col(k));
-    if (sign > 0) hi[k] = seen[f].position;
-    else lo[k] = -seen[f].position;
+    if (sign > 0)
+      hi[k] = seen[f].position;
+    else
+      lo[k] = -seen[f].position;
   }
   if (c.support) {
     for (int k = 0; k < 3; ++k)
       if (axes.col(k).dot(c.support->up) > 0.999) lo[k] = -c.support->offset;
   }
-  if (!((hi - lo).minCoeff() > o.point_spacing_m)) return Fail("box: an extent is shorter than point_spacing_m");
+  if (!((hi - lo).minCoeff() > o.point_spacing_m))
+    return Fail("box: an extent is shorter than point_spacing_m");
 
   int explained = 0;
   double sum_sq = 0;
@@ -781,13 +839,15 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
     if (f < 0 || face_count[std::size_t(f)] < min_face) continue;
     const Vec3 x = axes.transpose() * c.p.col(i);
     if (((x - lo).array() < -tol).any() || ((x - hi).array() > tol).any()) continue;
-    const double dist = faces[std::size_t(f)].normal.dot(c.p.col(i)) - faces[std::size_t(f)].position;
+    const double dist =
+        faces[std::size_t(f)].normal.dot(c.p.col(i)) - faces[std::size_t(f)].position;
     ++explained;
     sum_sq += dist * dist;
   }
   Fit fit;
   fit.result.inlier_fraction = double(explained) / c.size();
-  fit.result.rms_m = explained > 0 ? std::sqrt(sum_sq / explained) : std::numeric_limits<double>::infinity();
+  fit.result.rms_m =
+      explained > 0 ? std::sqrt(sum_sq / explained) : std::numeric_limits<double>::infinity();
   if (!Acceptable("box", fit.result.inlier_fraction, fit.result.rms_m, o, &fit.why)) return fit;
 
   CompletionResult& res = fit.result;
@@ -846,7 +906,8 @@ class RangeImage {
     }
     // About two point spacings: the bounding box overstates the silhouette's
     // area, so 1.5 sqrt(area / n) gives roughly 3-4 points a bin.
-    bin_ = bin_rad > 0 ? bin_rad : 1.5 * std::sqrt(std::max((u1 - u0) * (w1 - w0), 1e-12) / std::max(n, 1));
+    bin_ = bin_rad > 0 ? bin_rad
+                       : 1.5 * std::sqrt(std::max((u1 - u0) * (w1 - w0), 1e-12) / std::max(n, 1));
     bin_ = std::max(bin_, std::max(u1 - u0, w1 - w0) / 1024);  // bounded image size
     const int margin = 2;
     u0_ = u0 - margin * bin_;
@@ -857,7 +918,8 @@ class RangeImage {
     min_.assign(std::size_t(cols_) * std::size_t(rows_), inf);
     for (int i = 0; i < n; ++i) {
       const int b = Bin(u[std::size_t(i)], w[std::size_t(i)]);
-      if (b >= 0) min_[std::size_t(b)] = std::min(min_[std::size_t(b)], float((c.p.col(i) - v_).norm()));
+      if (b >= 0)
+        min_[std::size_t(b)] = std::min(min_[std::size_t(b)], float((c.p.col(i) - v_).norm()));
     }
     // Bins left empty inside the silhouette by sparse sampling take their
     // neighbours' minimum; only bins with no observed neighbour are outside.
@@ -868,7 +930,8 @@ class RangeImage {
         for (int dr = -1; dr <= 1; ++dr)
           for (int dq = -1; dq <= 1; ++dq) {
             const int rr = r + dr, qq = q + dq;
-            if (rr >= 0 && rr < rows_ && qq >= 0 && qq < cols_) m = std::min(m, min_[std::size_t(rr * cols_ + qq)]);
+            if (rr >= 0 && rr < rows_ && qq >= 0 && qq < cols_)
+              m = std::min(m, min_[std::size_t(rr * cols_ + qq)]);
           }
         near_[std::size_t(r * cols_ + q)] = m;
       }
@@ -908,13 +971,14 @@ class RangeImage {
 
 Vec3 Mirror(const Vec3& p, const Vec3& m, double offset) { return p - 2 * (m.dot(p) + offset) * m; }
 
-MirrorScore Score(const Cluster& c, const RangeImage& image, const std::vector<int>& idx, const Vec3& m, double offset,
-                  const CompletionOptions& o) {
+MirrorScore Score(const Cluster& c, const RangeImage& image, const std::vector<int>& idx,
+                  const Vec3& m, double offset, const CompletionOptions& o) {
   MirrorScore s;
   double depth_sum = 0;
   for (int i : idx) {
     double behind = 0;
-    const RangeImage::Class k = image.Classify(Mirror(c.p.col(i), m, offset), o.visibility_tolerance_m, &behind);
+    const RangeImage::Class k =
+        image.Classify(Mirror(c.p.col(i), m, offset), o.visibility_tolerance_m, &behind);
     ++s.num_points;
     if (k == RangeImage::kFront || k == RangeImage::kOutside) ++s.num_violations;
     if (k == RangeImage::kBehind) {
@@ -927,7 +991,8 @@ MirrorScore Score(const Cluster& c, const RangeImage& image, const std::vector<i
     s.behind_fraction = double(s.num_behind) / double(s.num_points);
     s.mean_behind_depth_m = depth_sum / double(s.num_points);
   }
-  s.accepted = s.num_points > 0 && s.violation_fraction <= o.max_violation_fraction && s.behind_fraction >= o.min_behind_fraction;
+  s.accepted = s.num_points > 0 && s.violation_fraction <= o.max_violation_fraction &&
+               s.behind_fraction >= o.min_behind_fraction;
   return s;
 }
 
@@ -953,7 +1018,9 @@ Fit CompleteBySymmetry(const Cluster& c, const CompletionOptions& o) {
     a = a.norm() > 1e-6 ? a.normalized() : Perpendicular(up);
     b = up.cross(a);
   }
-  auto direction = [&](double theta) -> Vec3 { return c.support ? Vec3(std::cos(theta) * a + std::sin(theta) * b) : a; };
+  auto direction = [&](double theta) -> Vec3 {
+    return c.support ? Vec3(std::cos(theta) * a + std::sin(theta) * b) : a;
+  };
 
   // Best = fewest mirrored points in seen free space; among equals the deeper
   // completion (mean depth behind the observed surface), so that of several
@@ -976,7 +1043,8 @@ Fit CompleteBySymmetry(const Cluster& c, const CompletionOptions& o) {
     // may exceed the violation limit and still lead the refinement to it.
     if (!(sc.behind_fraction >= o.min_behind_fraction)) return;
     if (!best.found || sc.num_violations < best.score.num_violations ||
-        (sc.num_violations == best.score.num_violations && sc.mean_behind_depth_m > best.score.mean_behind_depth_m))
+        (sc.num_violations == best.score.num_violations &&
+         sc.mean_behind_depth_m > best.score.mean_behind_depth_m))
       best = Candidate{true, theta, s_rel, sc};
   };
   // Coarse: every orientation, offsets at 3 steps over the observed extent.
@@ -1000,8 +1068,11 @@ Fit CompleteBySymmetry(const Cluster& c, const CompletionOptions& o) {
       for (int i = -3; i <= 3; ++i) consider(centre.theta + j * da, centre.s + i * step);
   }
   if (!best.found)
-    return Fail("symmetry: no mirror plane puts min_behind_fraction of the points behind the observed surface (least violation share " +
-                Fmt(least_bad.violation_fraction) + ", behind share " + Fmt(least_bad.behind_fraction) + ")");
+    return Fail(
+        "symmetry: no mirror plane puts min_behind_fraction of the points behind the observed "
+        "surface (least violation share " +
+        Fmt(least_bad.violation_fraction) + ", behind share " + Fmt(least_bad.behind_fraction) +
+        ")");
   // The violations grow on both sides of a true symmetry plane but are zero
   // over a few millimetres around it (the visibility tolerance and the bins),
   // so the offset is the middle of the fewest-violation offsets on all points,
@@ -1033,7 +1104,8 @@ Fit CompleteBySymmetry(const Cluster& c, const CompletionOptions& o) {
   // Final check and output on all points.
   const MirrorScore s = Score(c, image, all, best_m, best_offset, o);
   if (!s.accepted)
-    return Fail("symmetry: the chosen plane fails on all points (violation share " + Fmt(s.violation_fraction) + ")");
+    return Fail("symmetry: the chosen plane fails on all points (violation share " +
+                Fmt(s.violation_fraction) + ")");
   Fit f;
   CompletionResult& res = f.result;
   res.shape = CompletionShape::kMirror;
@@ -1055,7 +1127,8 @@ Fit CompleteBySymmetry(const Cluster& c, const CompletionOptions& o) {
   for (std::size_t j = 0; j < keep.size(); ++j) {
     const Vec3 p = c.p.col(keep[j]), n = c.n.col(keep[j]);
     res.points.col(Eigen::Index(j)) = Mirror(p, best_m, best_offset);
-    res.normals.col(Eigen::Index(j)) = n - 2 * best_m.dot(n) * best_m;  // a reflection keeps outward outward
+    res.normals.col(Eigen::Index(j)) =
+        n - 2 * best_m.dot(n) * best_m;  // a reflection keeps outward outward
   }
   f.ok = true;
   return f;
@@ -1093,7 +1166,8 @@ Fit BestPrimitive(const Cluster& c, const CompletionOptions& o) {
     }
     // Clearly more explained wins; within 2 points of share the smaller residual.
     if (!best || f.result.inlier_fraction > best->result.inlier_fraction + 0.02 ||
-        (f.result.inlier_fraction >= best->result.inlier_fraction - 0.02 && f.result.rms_m < best->result.rms_m))
+        (f.result.inlier_fraction >= best->result.inlier_fraction - 0.02 &&
+         f.result.rms_m < best->result.rms_m))
       best = &f;
   }
   if (!best) return Fail("no primitive accepted (" + why + ")");
@@ -1102,19 +1176,25 @@ Fit BestPrimitive(const Cluster& c, const CompletionOptions& o) {
 
 }  // namespace
 
-CompletionResult CompleteCluster(PointsView points, NormalsView normals, const Eigen::Vector3d& viewpoint_B,
-                                 const std::optional<SupportPlane>& support, const CompletionOptions& options) {
+CompletionResult CompleteCluster(PointsView points, NormalsView normals,
+                                 const Eigen::Vector3d& viewpoint_B,
+                                 const std::optional<SupportPlane>& support,
+                                 const CompletionOptions& options) {
   options.Validate();
   const Cluster c = MakeCluster(points, normals, viewpoint_B, support, "CompleteCluster");
   const Eigen::Index used = c.size();
-  if (options.method == CompletionMethod::kNone) return Refuse("completion disabled (method none)", used);
+  if (options.method == CompletionMethod::kNone)
+    return Refuse("completion disabled (method none)", used);
   if (used < options.min_points)
-    return Refuse("too few usable points: " + std::to_string(used) + " < min_points " + std::to_string(options.min_points) +
-                      " (" + std::to_string(points.cols() - used) + " with a non-finite point or normal)",
+    return Refuse("too few usable points: " + std::to_string(used) + " < min_points " +
+                      std::to_string(options.min_points) + " (" +
+                      std::to_string(points.cols() - used) + " with a non-finite point or normal)",
                   used);
   const double planar = PlanarShare(c, options.inlier_distance_m);
   if (planar >= options.sheet_fraction)
-    return Refuse("thin sheet: " + Fmt(planar) + " of the points lie within inlier_distance_m of one plane", used);
+    return Refuse(
+        "thin sheet: " + Fmt(planar) + " of the points lie within inlier_distance_m of one plane",
+        used);
 
   std::string why;
   if (options.method == CompletionMethod::kPrimitive || options.method == CompletionMethod::kAuto) {
@@ -1137,12 +1217,15 @@ CompletionResult CompleteCluster(PointsView points, NormalsView normals, const E
   return Refuse(why, used);
 }
 
-MirrorScore ScoreMirrorPlane(PointsView points, NormalsView normals, const Eigen::Vector3d& viewpoint_B,
-                             const Eigen::Vector3d& plane_normal, double plane_offset_m, const CompletionOptions& options) {
+MirrorScore ScoreMirrorPlane(PointsView points, NormalsView normals,
+                             const Eigen::Vector3d& viewpoint_B,
+                             const Eigen::Vector3d& plane_normal, double plane_offset_m,
+                             const CompletionOptions& options) {
   options.Validate();
   const double len = plane_normal.norm();
   if (!plane_normal.allFinite() || !(len > 1e-12) || !std::isfinite(plane_offset_m))
-    throw std::invalid_argument("ScoreMirrorPlane: plane must have a finite non-zero normal and a finite offset");
+    throw std::invalid_argument(
+        "ScoreMirrorPlane: plane must have a finite non-zero normal and a finite offset");
   const Cluster c = MakeCluster(points, normals, viewpoint_B, std::nullopt, "ScoreMirrorPlane");
   if (c.size() == 0) return MirrorScore{};
   const RangeImage image(c, options.visibility_bin_rad);

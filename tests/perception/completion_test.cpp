@@ -45,7 +45,8 @@ Eigen::Matrix3Xd EstimatedNormals(const View& v) {
 // Checks every generated point against the true solid: on its surface within
 // `max_dist_m`, normal outward (along the SDF gradient), not below the table,
 // and hidden: facing away from the camera or away from every observed point.
-void ExpectHiddenSurface(const CompletionResult& r, const View& v, const Solid& solid, double max_dist_m,
+void ExpectHiddenSurface(const CompletionResult& r, const View& v, const Solid& solid,
+                         double max_dist_m,
                          double occlusion_gap_m = CompletionOptions{}.occlusion_gap_m) {
   ASSERT_GT(r.points.cols(), 0);
   ASSERT_EQ(r.normals.cols(), r.points.cols());
@@ -67,8 +68,10 @@ void ExpectHiddenSurface(const CompletionResult& r, const View& v, const Solid& 
     const Vec3 p_B = r.points.col(i);
     if (r.normals.col(i).dot(-p_B) >= 0) {
       double nearest = 1e9;
-      for (Eigen::Index j = 0; j < v.points.cols(); ++j) nearest = std::min(nearest, (v.points.col(j) - p_B).norm());
-      ASSERT_GT(nearest, occlusion_gap_m - 1e-9) << "front-facing generated point next to observed ones: " << i;
+      for (Eigen::Index j = 0; j < v.points.cols(); ++j)
+        nearest = std::min(nearest, (v.points.col(j) - p_B).norm());
+      ASSERT_GT(nearest, occlusion_gap_m - 1e-9)
+          << "front-facing generated point next to observed ones: " << i;
     }
   }
   EXPECT_LT(misaligned, 0.03 * r.points.cols());
@@ -117,7 +120,8 @@ TEST(Completion, StandingCylinderCleanView) {
 TEST(Completion, StandingCylinderNoisyViewEstimatedNormals) {
   const Solid solid = Cylinder(kRadius, kHeight);
   const View v = Render(solid, Vec3(0, 0, 0.05), 0.6, 40, -30, 0.001);
-  const CompletionResult r = CompleteCluster(v.points, EstimatedNormals(v), Vec3::Zero(), v.support);
+  const CompletionResult r =
+      CompleteCluster(v.points, EstimatedNormals(v), Vec3::Zero(), v.support);
   ASSERT_EQ(r.shape, CompletionShape::kCylinder) << r.reason;
   EXPECT_NEAR(r.radius_m, kRadius, 0.0003);
   EXPECT_LT(AngleDeg(v.DirToWorld(r.axis), Vec3::UnitZ()), 0.5);
@@ -130,7 +134,8 @@ TEST(Completion, LyingCylinderAxisInTheSupportPlane) {
   // Axis along world x, resting on the table: the same solid turned 90 degrees.
   const Solid upright = Cylinder(0.03, 0.12);
   const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 2, Vec3::UnitY()).toRotationMatrix();
-  const Vec3 offset(-0.06, 0, 0.03);  // the upright base centre goes here: centred on x = 0, side touching z = 0
+  const Vec3 offset(
+      -0.06, 0, 0.03);  // the upright base centre goes here: centred on x = 0, side touching z = 0
   Solid lying;
   lying.centre = Vec3(0, 0, 0.03);
   lying.intersect = [=](const Vec3& o, const Vec3& d) {
@@ -179,7 +184,8 @@ TEST(Completion, BoxHiddenFacesAtTheirTruePositions) {
   const Vec3 cam_box = R_true.transpose() * (v.p_WB - Vec3(0, 0, 0.05));
   for (int k = 0; k < 2; ++k) {
     const int back = cam_box[k] > 0 ? 0 : 1;
-    const double area = size[(k + 1) % 2] * size.z();  // side face k: the other side edge times the height
+    const double area =
+        size[(k + 1) % 2] * size.z();  // side face k: the other side edge times the height
     EXPECT_GT(per_face[k][back], 0.8 * area / (0.003 * 0.003)) << "back face of axis " << k;
     EXPECT_EQ(per_face[k][1 - back], 0) << "seen face of axis " << k;
   }
@@ -189,7 +195,8 @@ TEST(Completion, BoxHiddenFacesAtTheirTruePositions) {
 TEST(Completion, SphereOnTheTable) {
   const Solid solid = Sphere(0.04, Vec3(0, 0, 0.04));
   const View v = Render(solid, Vec3(0, 0, 0.04), 0.6, 30, 0, 0.001);
-  const CompletionResult r = CompleteCluster(v.points, EstimatedNormals(v), Vec3::Zero(), v.support);
+  const CompletionResult r =
+      CompleteCluster(v.points, EstimatedNormals(v), Vec3::Zero(), v.support);
   ASSERT_EQ(r.shape, CompletionShape::kSphere) << r.reason;
   EXPECT_NEAR(r.radius_m, 0.04, 0.001);
   EXPECT_LT((v.ToWorld(r.center_m) - Vec3(0, 0, 0.04)).norm(), 0.0015);
@@ -247,7 +254,8 @@ TEST(Completion, SymmetryMirrorsTheCylinderAboutItsAxis) {
   EXPECT_LT(std::abs(offset_W), 0.004);
   EXPECT_LE(r.violation_fraction, o.max_violation_fraction);
   int near = 0;
-  for (Eigen::Index i = 0; i < r.points.cols(); ++i) near += std::abs(solid.sdf(v.ToWorld(r.points.col(i)))) < 0.005;
+  for (Eigen::Index i = 0; i < r.points.cols(); ++i)
+    near += std::abs(solid.sdf(v.ToWorld(r.points.col(i)))) < 0.005;
   EXPECT_GT(r.points.cols(), 0.4 * v.points.cols());
   EXPECT_GT(near, 0.95 * r.points.cols());
 }
@@ -271,7 +279,8 @@ TEST(Completion, AutoFallsBackToSymmetryWhenNoPrimitiveFits) {
   ASSERT_EQ(r.shape, CompletionShape::kMirror) << r.reason;
   EXPECT_NE(r.reason.find("no primitive accepted"), std::string::npos) << r.reason;
   int near = 0;
-  for (Eigen::Index i = 0; i < r.points.cols(); ++i) near += std::abs(bottle.sdf(v.ToWorld(r.points.col(i)))) < 0.003;
+  for (Eigen::Index i = 0; i < r.points.cols(); ++i)
+    near += std::abs(bottle.sdf(v.ToWorld(r.points.col(i)))) < 0.003;
   EXPECT_GT(r.points.cols(), 0.4 * v.points.cols());
   EXPECT_GT(near, 0.95 * r.points.cols());
 }
@@ -302,9 +311,12 @@ TEST(Completion, RefusesTooFewOrNonFinitePoints) {
   // All but 80 points corrupt (NaN, infinite or absurd coordinates, NaN normals).
   Eigen::Matrix3Xd p = v.points, n = v.normals;
   for (Eigen::Index i = 80; i < p.cols(); ++i) {
-    if (i % 3 == 0) p(0, i) = std::nan("");
-    else if (i % 3 == 1) p(1, i) = 1e30;
-    else n(2, i) = std::numeric_limits<double>::infinity();
+    if (i % 3 == 0)
+      p(0, i) = std::nan("");
+    else if (i % 3 == 1)
+      p(1, i) = 1e30;
+    else
+      n(2, i) = std::numeric_limits<double>::infinity();
   }
   const CompletionResult bad = CompleteCluster(p, n, Vec3::Zero(), v.support);
   EXPECT_EQ(bad.shape, CompletionShape::kNone);
@@ -317,7 +329,8 @@ TEST(Completion, RefusesTooFewOrNonFinitePoints) {
   EXPECT_EQ(ok.shape, CompletionShape::kSphere) << ok.reason;
   CompletionOptions none;
   none.method = CompletionMethod::kNone;
-  EXPECT_EQ(CompleteCluster(v.points, v.normals, Vec3::Zero(), v.support, none).shape, CompletionShape::kNone);
+  EXPECT_EQ(CompleteCluster(v.points, v.normals, Vec3::Zero(), v.support, none).shape,
+            CompletionShape::kNone);
 }
 
 TEST(Completion, BadArgumentsThrowNamingTheField) {
@@ -345,9 +358,12 @@ TEST(Completion, BadArgumentsThrowNamingTheField) {
   o = {};
   o.max_violation_fraction = 1.0;
   throws_with(o, "max_violation_fraction");
-  EXPECT_THROW(CompleteCluster(p, n.leftCols(199), Vec3::Zero(), std::nullopt), std::invalid_argument);
-  EXPECT_THROW(CompleteCluster(p, n, Vec3(std::nan(""), 0, 0), std::nullopt), std::invalid_argument);
-  EXPECT_THROW(CompleteCluster(p, n, Vec3::Zero(), SupportPlane{Vec3::Zero(), 0.0}), std::invalid_argument);
+  EXPECT_THROW(CompleteCluster(p, n.leftCols(199), Vec3::Zero(), std::nullopt),
+               std::invalid_argument);
+  EXPECT_THROW(CompleteCluster(p, n, Vec3(std::nan(""), 0, 0), std::nullopt),
+               std::invalid_argument);
+  EXPECT_THROW(CompleteCluster(p, n, Vec3::Zero(), SupportPlane{Vec3::Zero(), 0.0}),
+               std::invalid_argument);
   EXPECT_THROW(SupportPlane::FromPlaneResult(PlaneResult{}), std::invalid_argument);
 }
 

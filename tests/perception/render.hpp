@@ -20,7 +20,7 @@ using perception::SupportPlane;
 
 // A ray hit on a solid in the world frame {W} (z up, table z = 0).
 struct Hit {
-  double t = -1;  // ray parameter, < 0 for a miss
+  double t = -1;               // ray parameter, < 0 for a miss
   Vec3 normal = Vec3::Zero();  // outward
 };
 
@@ -129,11 +129,12 @@ struct View {
 
 // A 640 x 480 camera (f = 525 px) `distance_m` from `target`, `elevation_deg`
 // above the table, at azimuth `azimuth_deg`; depth noise sigma along the ray.
-inline View Render(const Solid& solid, const Vec3& target, double distance_m, double elevation_deg, double azimuth_deg,
-            double sigma_m = 0.0, unsigned seed = 11) {
+inline View Render(const Solid& solid, const Vec3& target, double distance_m, double elevation_deg,
+                   double azimuth_deg, double sigma_m = 0.0, unsigned seed = 11) {
   const double el = elevation_deg * M_PI / 180, az = azimuth_deg * M_PI / 180;
   View v;
-  v.p_WB = target + distance_m * Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+  v.p_WB = target + distance_m * Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
+                                      std::sin(el));
   const Vec3 z = (target - v.p_WB).normalized();
   const Vec3 y = (z.dot(Vec3::UnitZ()) * z - Vec3::UnitZ()).normalized();  // down in the image
   const Vec3 x = y.cross(z);

@@ -182,7 +182,8 @@ struct CompletionResult {
   /// Box: full edge lengths along rotation's columns, metres.
   Eigen::Vector3d extent_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   /// Mirror plane mirror_normal . p + mirror_offset_m = 0 (unit normal).
-  Eigen::Vector3d mirror_normal = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d mirror_normal =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   double mirror_offset_m = std::numeric_limits<double>::quiet_NaN();
   /// kMirror: shares of the mirrored points in seen free space and behind the
   /// observed surface.
@@ -223,25 +224,29 @@ struct CompletionResult {
 /// Cost: about O(N) per RANSAC hypothesis on at most max_fit_points points plus
 /// O(N) per candidate mirror plane on at most max_score_points; typically a few
 /// milliseconds for 5-10k points. Thread-safe (no shared state).
-CompletionResult CompleteCluster(PointsView points, NormalsView normals, const Eigen::Vector3d& viewpoint_B,
-                                 const std::optional<SupportPlane>& support, const CompletionOptions& options = {});
+CompletionResult CompleteCluster(PointsView points, NormalsView normals,
+                                 const Eigen::Vector3d& viewpoint_B,
+                                 const std::optional<SupportPlane>& support,
+                                 const CompletionOptions& options = {});
 
 /// The visibility score of one mirror plane, as CompleteCluster's symmetry
 /// method computes it on all usable points (exposed for tests and tuning).
 struct MirrorScore {
   Eigen::Index num_points = 0;      ///< usable (mirrored) points
   Eigen::Index num_violations = 0;  ///< in front of the observed surface or outside its silhouette
-  Eigen::Index num_behind = 0;      ///< more than visibility_tolerance_m behind the observed surface
+  Eigen::Index num_behind = 0;  ///< more than visibility_tolerance_m behind the observed surface
   double violation_fraction = 0.0;
   double behind_fraction = 0.0;
   double mean_behind_depth_m = 0.0;  ///< mean over all mirrored points of max(0, depth behind)
-  bool accepted = false;  ///< violation_fraction <= max_violation_fraction && behind_fraction >= min_behind_fraction
+  bool accepted = false;  ///< violation_fraction <= max_violation_fraction && behind_fraction >=
+                          ///< min_behind_fraction
 };
 
 /// Scores mirroring the cluster about plane_normal . p + plane_offset_m = 0
 /// (plane_normal non-zero; it is normalised) against the virtual range image
 /// of the observed points seen from viewpoint_B.
-MirrorScore ScoreMirrorPlane(PointsView points, NormalsView normals, const Eigen::Vector3d& viewpoint_B,
+MirrorScore ScoreMirrorPlane(PointsView points, NormalsView normals,
+                             const Eigen::Vector3d& viewpoint_B,
                              const Eigen::Vector3d& plane_normal, double plane_offset_m,
                              const CompletionOptions& options = {});
 
