@@ -221,9 +221,10 @@ struct CompletionResult {
 /// usable points; a thin sheet (sheet_fraction); no primitive or mirror plane
 /// passing its acceptance tests.
 ///
-/// Cost: about O(N) per RANSAC hypothesis on at most max_fit_points points plus
-/// O(N) per candidate mirror plane on at most max_score_points; typically a few
-/// milliseconds for 5-10k points. Thread-safe (no shared state).
+/// Cost: O(max_fit_points) per RANSAC hypothesis and O(max_score_points) per
+/// candidate mirror plane, plus a few O(N) passes; measured 6-8 ms CPU with
+/// kAuto for 4-14k points and 12 ms with kSymmetry for 14k points on one
+/// 2.4 GHz core (bench/bench_completion.cpp). Thread-safe (no shared state).
 CompletionResult CompleteCluster(PointsView points, NormalsView normals,
                                  const Eigen::Vector3d& viewpoint_B,
                                  const std::optional<SupportPlane>& support,
