@@ -39,3 +39,35 @@ if(GRASPEVAL_ECOS_SOURCE_DIR)
   target_link_libraries(graspeval_bench_ecos PRIVATE graspeval_ecos_peer graspeval::socp graspeval_warnings)
   target_include_directories(graspeval_bench_ecos PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 endif()
+
+# Optional comparison with GPD's grasp candidate generation: point
+# GRASPEVAL_GPD_DIR at the install prefix of a GPD build (github.com/atenpas/gpd,
+# built from its own source tree with its own CMake and installed: the prefix
+# holds include/gpd/ and lib/libgpd.so) to build graspeval_bench_gpd, which runs
+# GPD's CandidatesGenerator beside graspeval's pipeline on the same clouds. GPD
+# is not a dependency of graspeval and nothing of it is kept in this repository.
+# GPD must be compiled for the same instruction set as graspeval and Debian's
+# PCL: its CMakeLists sets -march=native, and Eigen's alignment of fixed-size
+# types depends on the instruction set, so the objects passed between the two
+# would not agree.
+set(GRASPEVAL_GPD_DIR "" CACHE PATH "GPD install prefix for graspeval_bench_gpd (optional)")
+if(GRASPEVAL_GPD_DIR)
+  find_path(GRASPEVAL_GPD_INCLUDE_DIR gpd/candidate/candidates_generator.h
+    PATHS ${GRASPEVAL_GPD_DIR}/include NO_DEFAULT_PATH)
+  find_library(GRASPEVAL_GPD_LIBRARY gpd PATHS ${GRASPEVAL_GPD_DIR}/lib NO_DEFAULT_PATH)
+  if(NOT GRASPEVAL_GPD_INCLUDE_DIR OR NOT GRASPEVAL_GPD_LIBRARY)
+    message(FATAL_ERROR "GRASPEVAL_GPD_DIR=${GRASPEVAL_GPD_DIR}: no include/gpd/candidate/candidates_generator.h "
+      "and lib/libgpd.so found (install GPD into that prefix)")
+  endif()
+  # GPD's headers include PCL's visualization and features headers.
+  find_package(PCL 1.10 REQUIRED COMPONENTS common io kdtree search features filters visualization)
+  add_executable(graspeval_bench_gpd bench_gpd.cpp)
+  target_include_directories(graspeval_bench_gpd SYSTEM PRIVATE ${GRASPEVAL_GPD_INCLUDE_DIR} ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(graspeval_bench_gpd PRIVATE GRASPEVAL_REALDATA_DIR="${GRASPEVAL_REALDATA_DIR}"
+    ${PCL_DEFINITIONS})
+  target_link_libraries(graspeval_bench_gpd PRIVATE graspeval::graspeval ${GRASPEVAL_GPD_LIBRARY} ${PCL_LIBRARIES}
+    nlohmann_json::nlohmann_json graspeval_warnings)
+  if(TARGET OpenMP::OpenMP_CXX)
+    target_link_libraries(graspeval_bench_gpd PRIVATE OpenMP::OpenMP_CXX)
+  endif()
+endif()
