@@ -77,10 +77,8 @@
 #include "graspeval/collision/scene.hpp"
 #include "graspeval/perception/depth.hpp"
 #include "graspeval/perception/io.hpp"
-#include "graspeval/perception/normals.hpp"
-#include "graspeval/perception/preprocess.hpp"
-#include "graspeval/pipeline/contour_normals.hpp"
 #include "graspeval/pipeline/evaluator.hpp"
+#include "graspeval/pipeline/prepare.hpp"
 
 namespace {
 
@@ -109,70 +107,29 @@ struct GraspevalRun {
   double cpu_s = 0.0;    // CPU time of both, all threads
 };
 
-// The graspeval side in one place. It mirrors what the command-line tool does
-// for `graspeval rank --cloud/--depth ... --gripper franka_panda --threads 2`
-// (tools/graspeval/pipeline_io.cpp, LoadScene and RunPipeline), through the
-// library only: kNN normals (k 30; on organized clouds oriented to the sensor,
-// then the contour pixels corrected), the dominant plane taken as the support
-// when it holds >= 20 % of the points and the rest of the points stand on its
-// sensor side, the collision scene from the cloud without octree, and Rank with
-// the support plane's points left out of the sampling. Default evaluator
-// options (soft finger, mu 0.5, gamma 3 mm, 0.5 kg, gravity from the plane).
+// The graspeval side in one place: what `graspeval rank --cloud/--depth ...
+// --gripper franka_panda --threads 2` does, through the library's scene
+// preparation (pipeline::PrepareScene: normals when the cloud has none,
+// silhouette normals, support plane, collision scene) and Evaluator::Rank with
+// default evaluator options (soft finger, mu 0.5, gamma 3 mm, 0.5 kg, gravity
+// from the plane).
 GraspevalRun GraspevalOnCloud(const Cloud& input, const Settings& s) {
   namespace ge = graspeval;
   GraspevalRun run;
   const double c0 = CpuNow();
   const auto t0 = Clock::now();
-  Cloud cloud = input;
-  const Eigen::Vector3d viewpoint = cloud.viewpoint.value_or(Eigen::Vector3d::Zero());
-  long finite = 0;
-  for (Eigen::Index i = 0; i < cloud.size(); ++i) finite += cloud.points.col(i).allFinite();
-  if (!cloud.has_normals()) {
-    ge::perception::NormalOptions no;
-    no.method = ge::perception::NormalMethod::kKnn;
-    no.k = 30;
-    if (cloud.organized()) no.viewpoint = viewpoint;
-    cloud = ge::perception::WithNormals(cloud, no);
-    if (cloud.organized()) ge::pipeline::CorrectContourNormals(&cloud, viewpoint);
-  }
-
-  constexpr double kPlaneDistance = 0.01, kPlaneMinInlierFraction = 0.2;
-  std::optional<ge::collision::SupportPlane> support;
-  ge::perception::PlaneOptions po;
-  po.distance_threshold_m = kPlaneDistance;
+  ge::pipeline::PrepareOptions po;
   po.seed = s.seed;
-  const ge::perception::PlaneResult plane = ge::perception::DetectDominantPlane(cloud, po, viewpoint);
-  if (plane.found && static_cast<double>(plane.inliers.size()) >= kPlaneMinInlierFraction * finite) {
-    long above = 0, below = 0;
-    for (Eigen::Index i = 0; i < cloud.size(); ++i) {
-      const Eigen::Vector3d p = cloud.points.col(i);
-      if (!p.allFinite()) continue;
-      const double d = plane.normal.dot(p) + plane.offset_m;
-      if (d > 2.0 * kPlaneDistance) ++above;
-      else if (d < -2.0 * kPlaneDistance) ++below;
-    }
-    if (above >= 30 && above >= 4 * below)
-      support = ge::collision::SupportPlane{plane.normal.normalized(), -plane.offset_m / plane.normal.norm()};
-  }
-
-  ge::collision::SceneOptions so;
-  so.support_plane = support;
-  so.build_octree = false;
-  ge::collision::Scene scene = ge::collision::Scene::FromCloud(cloud, so);
+  const ge::pipeline::PreparedScene scene = ge::pipeline::PrepareScene(input, po);
   ge::pipeline::EvaluatorOptions eo;
   eo.num_threads = s.threads;
-  const ge::pipeline::Evaluator evaluator(std::move(scene), ge::collision::GripperPreset("franka_panda"), cloud.points,
-                                          cloud.normals, eo, viewpoint);
+  const ge::pipeline::Evaluator evaluator(scene, ge::collision::GripperPreset("franka_panda"), eo);
   run.prep_s = Since(t0);
 
   ge::pipeline::RankOptions ro;
   ro.sampling.num_samples = s.num_samples;
   ro.seed = s.seed;
   ro.top_k = 10;
-  if (support) {
-    ro.sampling.plane_offset_m = support->offset_m;
-    ro.sampling.exclude_below_m = eo.plane_inlier_distance_m;
-  }
   const auto t1 = Clock::now();
   const ge::pipeline::RankResult result = evaluator.Rank(ro);
   run.rank_s = Since(t1);
@@ -180,7 +137,7 @@ GraspevalRun GraspevalOnCloud(const Cloud& input, const Settings& s) {
   run.candidates = result.summary.candidates;
   run.collision_free = result.summary.collision_free;
   run.holding = result.summary.holding;
-  run.plane = support.has_value();
+  run.plane = scene.support_plane.has_value();
   return run;
 }
 

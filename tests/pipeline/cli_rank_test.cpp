@@ -5,6 +5,11 @@
 #include <cstdio>
 #include <sstream>
 
+#include "graspeval/collision/gripper.hpp"
+#include "graspeval/perception/io.hpp"
+#include "graspeval/pipeline/evaluator.hpp"
+#include "graspeval/pipeline/prepare.hpp"
+#include "graspeval/pipeline/scenes.hpp"
 #include "test_util.hpp"
 #include "util/printable.hpp"
 
@@ -196,6 +201,61 @@ TEST(CliRank, WritesPictures) {
   const std::string png_bytes = ReadFile(png);
   ASSERT_GT(png_bytes.size(), 1000u);
   EXPECT_EQ(png_bytes.substr(1, 3), "PNG");
+}
+
+}  // namespace
+}  // namespace graspeval::test
+
+namespace graspeval::test {
+namespace {
+
+// A rendered organized frame without normals, through the command-line tool
+// and through the library's stages: the same grasps, poses and scores.
+TEST(CliRank, LibraryAndCliRankTheSameCloudAlike) {
+  pipeline::CylinderOnTableOptions o;
+  o.scene.views[0].width_px = 320;
+  o.scene.views[0].height_px = 240;
+  o.scene.organized = true;
+  o.scene.depth_noise_m = 0.001;
+  Cloud frame = pipeline::MakeCylinderOnTable(o).cloud;
+  frame.normals.resize(3, 0);
+  const std::string pcd = TmpPath("library_vs_cli.pcd"), out = TmpPath("library_vs_cli.json");
+  perception::WritePcd(frame, pcd);
+  const RunResult r =
+      RunCli("rank --cloud " + pcd + " --gripper franka_panda --num-samples 300 --top 10 --seed 4 --threads 2 -o " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json cli = ReadJson(out);
+
+  pipeline::PrepareOptions po;
+  po.seed = 4;
+  const pipeline::PreparedScene scene = pipeline::PrepareScene(perception::ReadCloud(pcd), po);
+  pipeline::EvaluatorOptions eo;
+  eo.num_threads = 2;
+  const pipeline::Evaluator evaluator(scene, collision::GripperPreset("franka_panda"), eo);
+  pipeline::RankOptions ro;
+  ro.sampling.num_samples = 300;
+  ro.top_k = 10;
+  ro.seed = 4;
+  const pipeline::RankResult lib = evaluator.Rank(ro);
+
+  ASSERT_GT(lib.grasps.size(), 0u) << lib.summary.BriefReport();
+  ASSERT_EQ(cli["grasps"].size(), lib.grasps.size());
+  EXPECT_EQ(cli["summary"]["candidates"].get<int>(), lib.summary.candidates);
+  EXPECT_EQ(cli["summary"]["holding"].get<int>(), lib.summary.holding);
+  for (size_t k = 0; k < lib.grasps.size(); ++k) {
+    const nlohmann::json& g = cli["grasps"][k];
+    EXPECT_EQ(g["rank"].get<int>(), lib.grasps[k].rank);
+    EXPECT_NEAR(g["score"].get<double>(), lib.grasps[k].score, 1e-12);
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) EXPECT_NEAR(g["pose"][i][j].get<double>(), lib.grasps[k].X_BG(i, j), 1e-12);
+  }
+}
+
+TEST(CliRank, ViewpointInsideTheSceneExits2NamingTheFlag) {
+  ExpectBadInput("rank --scene cylinder_on_table --gripper franka_panda --viewpoint 0,-0.02,0.56", TmpPath("vp.json"),
+                 "--viewpoint");
+  ExpectBadInput("rank --scene cylinder_on_table --gripper franka_panda --viewpoint 0,nan,1", TmpPath("vp.json"),
+                 "--viewpoint");
 }
 
 }  // namespace
