@@ -1,6 +1,10 @@
 graspeval_add_library(socp
   SOURCES
     solver.cpp
+    interior_point.cpp
+    cones.cpp
+    kkt.cpp
+    problem_data.cpp
     ldl.cpp
     cbf.cpp
   PUBLIC Eigen3::Eigen
