@@ -2,6 +2,7 @@ graspeval_add_library(socp
   SOURCES
     solver.cpp
     interior_point.cpp
+    iterates.cpp
     cones.cpp
     kkt.cpp
     problem_data.cpp

@@ -14,10 +14,9 @@
 
 namespace graspeval::socp::internal {
 
-/// (x, y, z, s, tau, kappa) of the homogeneous self-dual embedding.
-struct Iterates {
+/// The vectors (x, y, z, s) of an iterate or of a direction.
+struct PrimalDual {
   Eigen::VectorXd x, y, z, s;
-  double tau = 1, kappa = 1;
   void Resize(int n, int p, int m) {
     x.setZero(n);
     y.setZero(p);
@@ -26,16 +25,14 @@ struct Iterates {
   }
 };
 
+/// (x, y, z, s, tau, kappa) of the homogeneous self-dual embedding.
+struct Iterates : PrimalDual {
+  double tau = 1, kappa = 1;
+};
+
 /// A search direction (dx, dy, dz, ds, dtau, dkappa).
-struct Direction {
-  Eigen::VectorXd x, y, z, s;
+struct Direction : PrimalDual {
   double tau = 0, kappa = 0;
-  void Resize(int n, int p, int m) {
-    x.setZero(n);
-    y.setZero(p);
-    z.setZero(m);
-    s.setZero(m);
-  }
   void Swap(Direction& other) {
     x.swap(other.x);
     y.swap(other.y);

@@ -161,14 +161,8 @@ void KktSystem::Analyze(const SparseMatrix& As, const SparseMatrix& Gs, const Co
 
   ldl_.Analyze(nk, kp_, ki_);
 
-  rhs_.assign(nk, 0.0);
-  sol_.assign(nk, 0.0);
-  rhs2_.assign(nk, 0.0);
-  rhs_f_.assign(nk, 0.0);
-  sol_f_.assign(nk, 0.0);
-  sol2_.assign(nk, 0.0);
-  res_.assign(nk, 0.0);
-  corr_.assign(nk, 0.0);
+  for (std::vector<double>* v : {&rhs_, &sol_, &rhs_f_, &sol_f_, &rhs2_, &sol2_, &res_, &corr_})
+    v->assign(nk, 0.0);
   scaling_ = nullptr;
 }
 

@@ -20,26 +20,16 @@ int Cones::Dimension() const {
 
 std::string_view ToString(Status status) {
   switch (status) {
-    case Status::kSolved:
-      return "solved";
-    case Status::kAlmostSolved:
-      return "almost_solved";
-    case Status::kPrimalInfeasible:
-      return "primal_infeasible";
-    case Status::kAlmostPrimalInfeasible:
-      return "almost_primal_infeasible";
-    case Status::kDualInfeasible:
-      return "dual_infeasible";
-    case Status::kAlmostDualInfeasible:
-      return "almost_dual_infeasible";
-    case Status::kMaxIterations:
-      return "max_iterations";
-    case Status::kMaxTime:
-      return "max_time";
-    case Status::kNumericalError:
-      return "numerical_error";
-    case Status::kInsufficientProgress:
-      return "insufficient_progress";
+    case Status::kSolved: return "solved";
+    case Status::kAlmostSolved: return "almost_solved";
+    case Status::kPrimalInfeasible: return "primal_infeasible";
+    case Status::kAlmostPrimalInfeasible: return "almost_primal_infeasible";
+    case Status::kDualInfeasible: return "dual_infeasible";
+    case Status::kAlmostDualInfeasible: return "almost_dual_infeasible";
+    case Status::kMaxIterations: return "max_iterations";
+    case Status::kMaxTime: return "max_time";
+    case Status::kNumericalError: return "numerical_error";
+    case Status::kInsufficientProgress: return "insufficient_progress";
   }
   return "unknown";
 }
@@ -52,11 +42,9 @@ void Settings::Validate() const {
     if (!(v > 0.0) || std::isnan(v)) fail(field, "must be > 0, got " + std::to_string(v));
   };
   auto nonneg = [&](const char* field, double v) {
-    if (!(v >= 0.0) || !std::isfinite(v))
-      fail(field, "must be finite and >= 0, got " + std::to_string(v));
+    if (!(v >= 0.0) || !std::isfinite(v)) fail(field, "must be finite and >= 0, got " + std::to_string(v));
   };
-  if (max_iterations < 1)
-    fail("max_iterations", "must be >= 1, got " + std::to_string(max_iterations));
+  if (max_iterations < 1) fail("max_iterations", "must be >= 1, got " + std::to_string(max_iterations));
   positive("max_time_s", max_time_s);
   positive("tol_gap_abs", tol_gap_abs);
   positive("tol_gap_rel", tol_gap_rel);
@@ -65,16 +53,13 @@ void Settings::Validate() const {
   if (!(tol_almost_factor >= 1.0) || !std::isfinite(tol_almost_factor))
     fail("tol_almost_factor", "must be finite and >= 1, got " + std::to_string(tol_almost_factor));
   if (equilibration_iterations < 0)
-    fail("equilibration_iterations",
-         "must be >= 0, got " + std::to_string(equilibration_iterations));
+    fail("equilibration_iterations", "must be >= 0, got " + std::to_string(equilibration_iterations));
   nonneg("static_regularization", static_regularization);
   nonneg("dynamic_regularization_eps", dynamic_regularization_eps);
   positive("dynamic_regularization_delta", dynamic_regularization_delta);
-  if (!std::isfinite(dynamic_regularization_delta))
-    fail("dynamic_regularization_delta", "must be finite");
+  if (!std::isfinite(dynamic_regularization_delta)) fail("dynamic_regularization_delta", "must be finite");
   if (iterative_refinement_steps < 0)
-    fail("iterative_refinement_steps",
-         "must be >= 0, got " + std::to_string(iterative_refinement_steps));
+    fail("iterative_refinement_steps", "must be >= 0, got " + std::to_string(iterative_refinement_steps));
   positive("iterative_refinement_tol", iterative_refinement_tol);
   if (dense_cone_max_size < 1)
     fail("dense_cone_max_size", "must be >= 1, got " + std::to_string(dense_cone_max_size));
