@@ -30,10 +30,11 @@ struct Solver::Impl {
   // iterations end without converging.
   internal::Iterates best;
   internal::Residuals res;
-  Eigen::VectorXd lambda;     // the scaled point W z = W^{-1} s
-  internal::Direction step;   // the current search direction
-  internal::Direction fixed;  // solution of the fixed system K d = [-c; b; h] (tau, kappa unused)
-  internal::Direction corr;   // the centrality corrector's trial direction
+  Eigen::VectorXd lambda;    // the scaled point W z = W^{-1} s
+  internal::Direction step;  // the current search direction
+  // Solution (x, y, z) of the fixed system K d = [-c; b; h]; its s is not used.
+  internal::PrimalDual fixed;
+  internal::Direction corr;  // the centrality corrector's trial direction
   internal::Workspace work;
 
   // What one iteration carries from the predictor to the corrector.
