@@ -1,8 +1,17 @@
 // Benchmarks of graspeval::pipeline on the 640x480 Kinect scene, loaded once
-// the way `graspeval rank --cloud` loads it (kNN normals, k = 30, towards the
-// viewpoint; occluding-contour normals; RANSAC support plane, 1 cm band, seed
-// 1). Loading, normals, the scene and the Evaluator are built outside the
-// timing.
+// with a fixed preparation, the one `graspeval rank --cloud` used before
+// pipeline::PrepareScene (kNN normals, k = 30, towards the viewpoint;
+// occluding-contour normals; RANSAC support plane, 1 cm band, seed 1), so the
+// ranking figures stay comparable across releases. Loading, normals, the scene
+// and the Evaluator are built outside the timing.
+//
+//   BM_WholeFrame/F/M              a whole frame from file to ranking: read,
+//                                  PrepareScene, Evaluator, Rank(2000) with 2
+//                                  threads. F: 0 the shared 640x480 Kinect depth
+//                                  PNG, 1 a rendered 1280x720 tabletop frame
+//                                  (binary PCD, 1 mm noise). M: 0 the default
+//                                  preparation, 1 with kNN normals (k = 30, the
+//                                  preparation before PrepareScene) as the peer.
 //
 //   BM_PipelineRankKinect/N/T      Rank() of N samples with T threads:
 //                                  sampling + evaluation + ranking.
@@ -32,7 +41,10 @@
 #include "graspeval/perception/normals.hpp"
 #include "graspeval/perception/preprocess.hpp"
 #include "graspeval/pipeline/contour_normals.hpp"
+#include "graspeval/perception/depth.hpp"
 #include "graspeval/pipeline/evaluator.hpp"
+#include "graspeval/pipeline/prepare.hpp"
+#include "graspeval/pipeline/scenes.hpp"
 
 namespace {
 
@@ -196,5 +208,87 @@ void BM_PipelineEvaluateKinect(benchmark::State& state) {
   sums.Report(state, static_cast<double>(state.iterations()));
 }
 BENCHMARK(BM_PipelineEvaluateKinect)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The rendered 1280x720 frame, written once as a binary PCD.
+const std::string& Frame720() {
+  static const std::string path = [] {
+    pipeline::CylinderOnTableOptions o;
+    o.radius_m = 0.0365;
+    pipeline::SceneCamera cam;
+    cam.eye_W = Eigen::Vector3d(0.0, -0.45, 0.45);
+    cam.width_px = 1280;
+    cam.height_px = 720;
+    cam.focal_px = 910.0;   // a RealSense D435's colour camera at 1280 x 720
+    o.scene.views = {cam};
+    o.scene.table_half_size_m = 0.4;
+    o.scene.depth_noise_m = 0.001;
+    o.scene.organized = true;
+    Cloud frame = pipeline::MakeCylinderOnTable(o).cloud;
+    frame.normals.resize(3, 0);
+    const std::string p = std::string(GRASPEVAL_TEST_TMPDIR) + "/frame_1280x720.pcd";
+    perception::WritePcd(frame, p);
+    return p;
+  }();
+  return path;
+}
+
+void BM_WholeFrame(benchmark::State& state) {
+  const bool hd = state.range(0) == 1;
+  const std::string dir = std::string(GRASPEVAL_REALDATA_DIR) + "/depth/pcl_kinect_frame/frame_20121214T142255.814212_depth";
+  const std::string path = hd ? Frame720() : dir + ".png";
+  pipeline::PrepareOptions po;
+  if (state.range(1) == 1) {
+    po.normals.method = perception::NormalMethod::kKnn;
+    po.normals.k = 30;
+  }
+  double read_s = 0, normals_s = 0, plane_s = 0, scene_s = 0, setup_s = 0, rank_s = 0;
+  long candidates = 0, collision_free = 0, holding = 0, objects_holding = 0;
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  for (auto _ : state) {
+    auto t = Clock::now();
+    Cloud cloud = hd ? perception::ReadCloud(path) : perception::ReadDepthCloud(path, dir + ".intrinsics.json");
+    read_s += since(t);
+    const pipeline::PreparedScene scene = pipeline::PrepareScene(std::move(cloud), po);
+    normals_s += scene.timings.normals_s;
+    plane_s += scene.timings.plane_s;
+    scene_s += scene.timings.scene_s;
+    t = Clock::now();
+    pipeline::EvaluatorOptions eo;
+    eo.num_threads = 2;
+    const pipeline::Evaluator ev(scene, collision::GripperPreset("franka_panda"), eo);
+    setup_s += since(t);
+    pipeline::RankOptions ro;
+    ro.sampling.num_samples = 2000;
+    ro.top_k = 10;
+    t = Clock::now();
+    const pipeline::RankResult r = ev.Rank(ro);
+    rank_s += since(t);
+    candidates += r.summary.candidates;
+    collision_free += r.summary.collision_free;
+    holding += r.summary.holding;
+    objects_holding += r.summary.objects_holding;
+    benchmark::DoNotOptimize(r.grasps.data());
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["read_ms"] = 1e3 * read_s / n;
+  state.counters["normals_ms"] = 1e3 * normals_s / n;
+  state.counters["plane_ms"] = 1e3 * plane_s / n;
+  state.counters["scene_ms"] = 1e3 * scene_s / n;
+  state.counters["setup_ms"] = 1e3 * setup_s / n;
+  state.counters["rank_ms"] = 1e3 * rank_s / n;
+  state.counters["holding"] = static_cast<double>(holding) / n;
+  state.counters["collision_free_share"] = candidates > 0 ? static_cast<double>(collision_free) / candidates : 0.0;
+  state.counters["objects_holding"] = static_cast<double>(objects_holding) / n;
+  state.counters["peak_rss_MB"] = PeakRssMb();
+}
+BENCHMARK(BM_WholeFrame)
+    ->ArgNames({"frame", "knn"})
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace

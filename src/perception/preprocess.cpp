@@ -140,15 +140,22 @@ PlaneResult DetectDominantPlane(const Cloud& cloud, const PlaneOptions& o, const
   std::mt19937_64 rng(o.seed);
   // Score hypotheses on a fixed subsample for speed; the final inliers use every point.
   std::vector<Eigen::Index> sample = finite;
-  if (sample.size() > 20000) {
-    std::shuffle(sample.begin(), sample.end(), rng);
-    sample.resize(20000);
+  constexpr std::size_t kScoreSample = 20000;
+  if (sample.size() > kScoreSample) {
+    // The first kScoreSample of a Fisher-Yates shuffle: a uniform subsample.
+    for (std::size_t i = 0; i < kScoreSample; ++i)
+      std::swap(sample[i], sample[i + std::size_t(rng() % (sample.size() - i))]);
+    sample.resize(kScoreSample);
   }
   const auto pick = [&]() { return finite[std::size_t(rng() % finite.size())]; };
   Eigen::Vector3d best_n = Eigen::Vector3d::UnitZ();
   double best_d = 0;
   std::size_t best_count = 0;
-  for (int it = 0; it < o.max_iterations; ++it) {
+  // Adaptive stop (Fischler and Bolles): after enough hypotheses that one of
+  // them, drawn from the best plane's inliers alone, was found with
+  // probability 1 - 1e-4, the rest would rarely do better.
+  long needed = o.max_iterations;
+  for (int it = 0; it < o.max_iterations && it < needed; ++it) {
     const Eigen::Vector3d a = cloud.points.col(pick()), b = cloud.points.col(pick()), c = cloud.points.col(pick());
     Eigen::Vector3d nrm = (b - a).cross(c - a);
     const double len = nrm.norm();
@@ -157,7 +164,13 @@ PlaneResult DetectDominantPlane(const Cloud& cloud, const PlaneOptions& o, const
     const double d = -nrm.dot(a);
     std::size_t count = 0;
     for (Eigen::Index i : sample) count += std::abs(nrm.dot(cloud.points.col(i)) + d) <= o.distance_threshold_m;
-    if (count > best_count) { best_count = count; best_n = nrm; best_d = d; }
+    if (count > best_count) {
+      best_count = count; best_n = nrm; best_d = d;
+      const double w = double(count) / double(sample.size());
+      const double miss = 1.0 - w * w * w;
+      if (miss <= 0.0) needed = 0;
+      else if (miss < 1.0) needed = std::min<long>(o.max_iterations, long(std::ceil(std::log(1e-4) / std::log(miss))));
+    }
   }
   if (best_count == 0) return res;
   auto collect = [&](const Eigen::Vector3d& nrm, double d) {

@@ -49,7 +49,7 @@ struct PlaneOptions {
   /// Inlier distance from the plane, metres (> 0).
   double distance_threshold_m = 0.01;
   /// RANSAC hypotheses (>= 1).
-  int max_iterations = 500;
+  int max_iterations = 500;   ///< at most; fewer once a better plane is unlikely (probability 1e-4)
   /// Seed of the RANSAC generator.
   std::uint64_t seed = 1;
   /// Refine the plane by least squares on the inliers.
