@@ -14,11 +14,9 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 #include "perception/grid.hpp"
+#include "perception/threads.hpp"
 
 namespace graspeval::perception {
 
@@ -26,14 +24,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-int Threads(int requested) {
-#ifdef _OPENMP
-  return requested > 0 ? requested : omp_get_max_threads();
-#else
-  (void)requested;
-  return 1;
-#endif
-}
+using internal::Threads;
 
 // PCA of the neighbours: smallest-eigenvalue eigenvector and surface variation.
 void PcaNormal(const Eigen::Ref<const Eigen::Matrix3Xd>& points, Eigen::Index query, const int* ids, int count,

@@ -8,25 +8,13 @@
 
 #include <Eigen/Geometry>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-
 #include "perception/grid.hpp"
+#include "perception/threads.hpp"
 
 namespace graspeval::perception {
 namespace {
 
-int Threads(int requested) {
-#include <Eigen/Geometry>
-
-#ifdef _OPENMP
-  return requested > 0 ? requested : omp_get_max_threads();
-#else
-  (void)requested;
-  return 1;
-#endif
-}
+using internal::Threads;
 
 // Pixels of an organized cloud with a neighbour that is invalid or much
 // farther from the sensor (the image border is no silhouette).

@@ -12,7 +12,6 @@
 #include <utility>
 #include <vector>
 
-
 namespace graspeval::pipeline {
 namespace {
 
@@ -27,16 +26,22 @@ void SamplingOptions::Validate() const {
   Require(num_samples <= 100000000, "num_samples must be <= 1e8");
   Require(max_attempts_per_sample >= 1, "max_attempts_per_sample must be >= 1");
   Require(min_width_m >= 0.0, "min_width_m must be >= 0");
-  Require(max_width_m > min_width_m && std::isfinite(max_width_m), "max_width_m must be finite and > min_width_m");
-  Require(friction_coefficient > 0.0 && std::isfinite(friction_coefficient), "friction_coefficient must be finite and > 0");
+  Require(max_width_m > min_width_m && std::isfinite(max_width_m),
+          "max_width_m must be finite and > min_width_m");
+  Require(friction_coefficient > 0.0 && std::isfinite(friction_coefficient),
+          "friction_coefficient must be finite and > 0");
   Require(line_radius_m >= 0.001 && line_radius_m <= 0.1, "line_radius_m must be in [0.001, 0.1]");
-  Require(num_approach_angles >= 1 && num_approach_angles <= 360, "num_approach_angles must be in [1, 360]");
-  Require(approach_spread_rad >= 0.0 && approach_spread_rad <= M_PI, "approach_spread_rad must be in [0, pi]");
+  Require(num_approach_angles >= 1 && num_approach_angles <= 360,
+          "num_approach_angles must be in [1, 360]");
+  Require(approach_spread_rad >= 0.0 && approach_spread_rad <= M_PI,
+          "approach_spread_rad must be in [0, pi]");
   Require(viewpoint_B.allFinite(), "viewpoint_B must be finite");
   Require(std::abs(tcp_offset_m) <= 0.1, "tcp_offset_m must be in [-0.1, 0.1]");
-  Require(!up_B || (up_B->allFinite() && std::abs(up_B->norm() - 1.0) < 1e-6), "up_B must be a unit vector");
+  Require(!up_B || (up_B->allFinite() && std::abs(up_B->norm() - 1.0) < 1e-6),
+          "up_B must be a unit vector");
   Require(num_threads >= 1 && num_threads <= 256, "num_threads must be in [1, 256]");
-  Require(max_approach_up_dot >= -1.0 && max_approach_up_dot <= 1.0, "max_approach_up_dot must be in [-1, 1]");
+  Require(max_approach_up_dot >= -1.0 && max_approach_up_dot <= 1.0,
+          "max_approach_up_dot must be in [-1, 1]");
 }
 
 std::uint64_t DeriveSeed(std::uint64_t seed, std::uint64_t index) {
@@ -54,7 +59,8 @@ Eigen::Matrix4d GraspPose(const Eigen::Vector3d& center_B, const Eigen::Vector3d
   if (ny < 1e-12) throw std::invalid_argument("GraspPose: zero closing axis");
   const Eigen::Vector3d y = closing_y_B / ny;
   Eigen::Vector3d z = approach_z_B - approach_z_B.dot(y) * y;
-  if (z.norm() < 1e-9) throw std::invalid_argument("GraspPose: approach parallel to the closing axis");
+  if (z.norm() < 1e-9)
+    throw std::invalid_argument("GraspPose: approach parallel to the closing axis");
   z.normalize();
   Eigen::Matrix4d X = Eigen::Matrix4d::Identity();
   X.block<3, 1>(0, 0) = y.cross(z);
@@ -79,8 +85,9 @@ void AppendApproaches(const Eigen::Vector3d& p, const Eigen::Vector3d& q, int in
   z0.normalize();
   const Eigen::Vector3d w = y.cross(z0);
   for (int j = 0; j < angles && static_cast<int>(out->size()) < options.num_samples; ++j) {
-    const double theta =
-        angles == 1 ? 0.0 : -options.approach_spread_rad + 2.0 * options.approach_spread_rad * j / (angles - 1);
+    const double theta = angles == 1 ? 0.0
+                                     : -options.approach_spread_rad +
+                                           2.0 * options.approach_spread_rad * j / (angles - 1);
     const Eigen::Vector3d z = std::cos(theta) * z0 + std::sin(theta) * w;
     if (options.up_B && z.dot(*options.up_B) > options.max_approach_up_dot) continue;
     Candidate cand;
@@ -125,8 +132,8 @@ struct AntipodalSampler::Index {
 
   static std::uint64_t Key(std::int64_t x, std::int64_t y, std::int64_t z) {
     constexpr std::int64_t kOff = 1 << 20;
-    return (static_cast<std::uint64_t>(x + kOff) << 42) | (static_cast<std::uint64_t>(y + kOff) << 21) |
-           static_cast<std::uint64_t>(z + kOff);
+    return (static_cast<std::uint64_t>(x + kOff) << 42) |
+           (static_cast<std::uint64_t>(y + kOff) << 21) | static_cast<std::uint64_t>(z + kOff);
   }
   static std::uint64_t Hash(std::uint64_t k) {
     k ^= k >> 33;
@@ -135,7 +142,8 @@ struct AntipodalSampler::Index {
     return k;
   }
   std::uint64_t CellKey(const Eigen::Vector3d& p) const {
-    return Key(static_cast<std::int64_t>(std::floor(p.x() * inv_cell)), static_cast<std::int64_t>(std::floor(p.y() * inv_cell)),
+    return Key(static_cast<std::int64_t>(std::floor(p.x() * inv_cell)),
+               static_cast<std::int64_t>(std::floor(p.y() * inv_cell)),
                static_cast<std::int64_t>(std::floor(p.z() * inv_cell)));
   }
   // A one-bit-per-entry filter of the occupied cells' hashes, small enough to
@@ -174,8 +182,8 @@ constexpr double kMaxCoord = 1000.0;
 // The largest angle between a unit normal and the direction from its point to
 // the viewpoint, over all indexed points: at most pi/2 when every normal faces
 // the sensor (a single view with normals oriented towards it).
-double FacingBound(const std::vector<Eigen::Vector3d>& position, const std::vector<Eigen::Vector3d>& normal,
-                   const Eigen::Vector3d& viewpoint) {
+double FacingBound(const std::vector<Eigen::Vector3d>& position,
+                   const std::vector<Eigen::Vector3d>& normal, const Eigen::Vector3d& viewpoint) {
   double min_cos = 1.0;
   for (size_t k = 0; k < position.size(); ++k) {
     const Eigen::Vector3d s = viewpoint - position[k];
@@ -187,8 +195,10 @@ double FacingBound(const std::vector<Eigen::Vector3d>& position, const std::vect
 }
 
 void RequireIndexFields(const SamplingOptions& o) {
-  Require(o.line_radius_m >= 0.001 && o.line_radius_m <= 0.1, "line_radius_m must be in [0.001, 0.1]");
-  Require(!o.up_B || (o.up_B->allFinite() && std::abs(o.up_B->norm() - 1.0) < 1e-6), "up_B must be a unit vector");
+  Require(o.line_radius_m >= 0.001 && o.line_radius_m <= 0.1,
+          "line_radius_m must be in [0.001, 0.1]");
+  Require(!o.up_B || (o.up_B->allFinite() && std::abs(o.up_B->norm() - 1.0) < 1e-6),
+          "up_B must be a unit vector");
 }
 
 bool Excludes(const SamplingOptions& o) {
@@ -197,16 +207,17 @@ bool Excludes(const SamplingOptions& o) {
 
 }  // namespace
 
-AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals, const SamplingOptions& index_options,
+AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals,
+                                   const SamplingOptions& index_options,
                                    const std::vector<int>* groups, int min_group_points) {
   RequireIndexFields(index_options);
   if (groups && static_cast<Eigen::Index>(groups->size()) != points.cols())
-    throw std::invalid_argument("AntipodalSampler: " + std::to_string(groups->size()) + " group labels for " +
-                                std::to_string(points.cols()) + " points");
+    throw std::invalid_argument("AntipodalSampler: " + std::to_string(groups->size()) +
+                                " group labels for " + std::to_string(points.cols()) + " points");
   Require(min_group_points >= 1, "min_group_points must be >= 1");
   if (points.cols() != normals.cols())
-    throw std::invalid_argument("AntipodalSampler: " + std::to_string(points.cols()) + " points but " +
-                                std::to_string(normals.cols()) + " normals");
+    throw std::invalid_argument("AntipodalSampler: " + std::to_string(points.cols()) +
+                                " points but " + std::to_string(normals.cols()) + " normals");
   auto index = std::make_shared<Index>();
   index->line_radius_m = index_options.line_radius_m;
   index->up_B = index_options.up_B;
@@ -220,8 +231,11 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals, const
   keyed.reserve(static_cast<size_t>(points.cols()));
   for (Eigen::Index i = 0; i < points.cols(); ++i) {
     const Eigen::Vector3d p = points.col(i), n = normals.col(i);
-    if (!p.allFinite() || !n.allFinite() || n.norm() < 0.5 || p.cwiseAbs().maxCoeff() > kMaxCoord) continue;
-    if (exclude && index_options.up_B->dot(p) - index_options.plane_offset_m <= index_options.exclude_below_m) continue;
+    if (!p.allFinite() || !n.allFinite() || n.norm() < 0.5 || p.cwiseAbs().maxCoeff() > kMaxCoord)
+      continue;
+    if (exclude &&
+        index_options.up_B->dot(p) - index_options.plane_offset_m <= index_options.exclude_below_m)
+      continue;
     keyed.emplace_back(index->CellKey(p), static_cast<int>(i));
   }
   std::sort(keyed.begin(), keyed.end());
@@ -239,7 +253,8 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals, const
   }
   for (size_t k = 0; k < m; ++k)
     for (int a = 0; a < 3; ++a) {
-      const std::int64_t c = static_cast<std::int64_t>(std::floor(index->position[k][a] * index->inv_cell));
+      const std::int64_t c =
+          static_cast<std::int64_t>(std::floor(index->position[k][a] * index->inv_cell));
       if (k == 0 || c < index->cell_min[a]) index->cell_min[a] = c;
       if (k == 0 || c > index->cell_max[a]) index->cell_max[a] = c;
     }
@@ -253,9 +268,11 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals, const
       if (g >= 0) members[static_cast<size_t>(g)].push_back(static_cast<int>(k));
     }
     for (auto& list : members)
-      if (static_cast<int>(list.size()) >= min_group_points) index->group_members.push_back(std::move(list));
+      if (static_cast<int>(list.size()) >= min_group_points)
+        index->group_members.push_back(std::move(list));
     // One group holding every point shares nothing: draw as without groups.
-    if (index->group_members.size() == 1 && index->group_members[0].size() == m) index->group_members.clear();
+    if (index->group_members.size() == 1 && index->group_members[0].size() == m)
+      index->group_members.clear();
   }
   size_t capacity = 16;
   while (capacity < 2 * cells) capacity *= 2;
@@ -282,11 +299,13 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals, const
 bool AntipodalSampler::Matches(const SamplingOptions& o) const {
   const Index& x = *index_;
   if (o.line_radius_m != x.line_radius_m) return false;
-  const bool ex = Excludes(o), ex_self = x.up_B && x.exclude_below_m > -std::numeric_limits<double>::infinity();
+  const bool ex = Excludes(o),
+             ex_self = x.up_B && x.exclude_below_m > -std::numeric_limits<double>::infinity();
   if (ex != ex_self) return false;
   if (!ex) return true;
   // Within rounding: a plane passed through another normalisation is the same plane.
-  return (*o.up_B - *x.up_B).cwiseAbs().maxCoeff() <= 1e-9 && std::abs(o.plane_offset_m - x.plane_offset_m) <= 1e-9 &&
+  return (*o.up_B - *x.up_B).cwiseAbs().maxCoeff() <= 1e-9 &&
+         std::abs(o.plane_offset_m - x.plane_offset_m) <= 1e-9 &&
          std::abs(o.exclude_below_m - x.exclude_below_m) <= 1e-9;
 }
 
@@ -294,11 +313,13 @@ int AntipodalSampler::num_indexed() const { return static_cast<int>(index_->posi
 
 int AntipodalSampler::num_groups() const { return static_cast<int>(index_->group_members.size()); }
 
-std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, std::uint64_t seed) const {
+std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options,
+                                                std::uint64_t seed) const {
   options.Validate();
   if (!Matches(options))
-    throw std::invalid_argument("AntipodalSampler::Sample: the options' index fields (line_radius_m, up_B, "
-                                "plane_offset_m, exclude_below_m) differ from the sampler's");
+    throw std::invalid_argument(
+        "AntipodalSampler::Sample: the options' index fields (line_radius_m, up_B, "
+        "plane_offset_m, exclude_below_m) differ from the sampler's");
   std::vector<Candidate> out;
   const Index& x = *index_;
   const size_t m = x.position.size();
@@ -313,8 +334,9 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
   // viewpoint (a = q's distance along the line). On a single view (normals
   // facing the sensor, max_facing <= pi/2) lines running away from the sensor
   // can stop after a few steps; the pairs found are the same.
-  const double max_facing = x.viewpoint_B == options.viewpoint_B ? x.max_facing_angle_rad
-                                                                 : FacingBound(x.position, x.normal, options.viewpoint_B);
+  const double max_facing = x.viewpoint_B == options.viewpoint_B
+                                ? x.max_facing_angle_rad
+                                : FacingBound(x.position, x.normal, options.viewpoint_B);
   const double facing_budget = cone_half_angle + max_facing;
   const double r = options.line_radius_m, r2 = r * r;
   const int angles = options.num_approach_angles;
@@ -323,25 +345,35 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
   // Sample points along the line, r apart; the cells within 1.12 r of each
   // (cells are 2 r wide) cover every point within r of the line: such a point
   // is within sqrt(r^2 + (r/2)^2) = 1.118 r of the nearest sample.
-  const int steps = static_cast<int>(std::ceil((options.max_width_m - options.min_width_m) / r)) + 1;
+  const int steps =
+      static_cast<int>(std::ceil((options.max_width_m - options.min_width_m) / r)) + 1;
 
   // Pair k depends only on (seed, k): blocks of pairs are searched in parallel
   // and then used in k order, so the candidates do not depend on num_threads.
-  auto find_pair = [&](long k) -> std::pair<int, int> {
+  // With groups, pair k first draws its group from `cumulative` (the groups'
+  // weights, fixed during a phase), then every attempt draws p within it.
+  const auto& groups = x.group_members;
+  std::vector<double> cumulative(groups.size(), 0.0);
+  auto find_pair = [&](long k, int* group) -> std::pair<int, int> {
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     std::mt19937_64 rng(DeriveSeed(seed, static_cast<std::uint64_t>(k)));
     std::uniform_int_distribution<size_t> pick(0, m - 1);
-    const auto& groups = x.group_members;
-    std::uniform_int_distribution<size_t> pick_group(0, groups.empty() ? 0 : groups.size() - 1);
+    const std::vector<int>* members = nullptr;
+    if (!groups.empty()) {
+      const double u = unit(rng) * cumulative.back();
+      const size_t g =
+          std::min(groups.size() - 1,
+                   static_cast<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), u) -
+                                       cumulative.begin()));
+      *group = static_cast<int>(g);
+      members = &groups[g];
+    }
     for (int attempt = 0; attempt < options.max_attempts_per_sample; ++attempt) {
-      // With groups, each group (object) gets an equal share of the draws.
-      size_t ip;
-      if (groups.empty()) {
-        ip = pick(rng);
-      } else {
-        const std::vector<int>& members = groups[pick_group(rng)];
-        ip = static_cast<size_t>(members[std::uniform_int_distribution<size_t>(0, members.size() - 1)(rng)]);
-      }
+      const size_t ip =
+          members
+              ? static_cast<size_t>(
+                    (*members)[std::uniform_int_distribution<size_t>(0, members->size() - 1)(rng)])
+              : pick(rng);
       const Eigen::Vector3d p = x.position[ip];
       const Eigen::Vector3d n_p = x.normal[ip];
       // The line direction: uniform over the friction cone about the inward
@@ -350,8 +382,9 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
       const double alpha = cone_half_angle * std::sqrt(unit(rng));
       const double azimuth = 2.0 * M_PI * unit(rng);
       const Eigen::Vector3d e1 = n_p.unitOrthogonal(), e2 = n_p.cross(e1);
-      const Eigen::Vector3d n =
-          (std::cos(alpha) * n_p - std::sin(alpha) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2)).normalized();
+      const Eigen::Vector3d n = (std::cos(alpha) * n_p - std::sin(alpha) * (std::cos(azimuth) * e1 +
+                                                                            std::sin(azimuth) * e2))
+                                    .normalized();
       // Walk the line from p outwards. The cell boxes of successive samples
       // move monotonically along each axis, so a cell met before lies in the
       // previous box: skipping those scans each cell once without a set. The
@@ -367,14 +400,16 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
       const double line_angle =
           view_dist > 0.0 ? std::acos(std::clamp(-n.dot(to_view) / view_dist, -1.0, 1.0)) : 0.0;
       const double spread = options.max_width_m * options.max_width_m + r2;
-      const double excess = line_angle - facing_budget -
-                            (view_dist * view_dist > spread ? std::asin(std::sqrt(spread) / view_dist) : M_PI);
+      const double excess =
+          line_angle - facing_budget -
+          (view_dist * view_dist > spread ? std::asin(std::sqrt(spread) / view_dist) : M_PI);
       // excess > atan(r / a) <=> a > r / tan(excess) for excess in (0, pi/2).
-      const double exit_after =
-          excess <= 0.0 ? std::numeric_limits<double>::infinity() : excess >= 0.5 * M_PI ? 0.0 : r / std::tan(excess);
+      const double exit_after = excess <= 0.0          ? std::numeric_limits<double>::infinity()
+                                : excess >= 0.5 * M_PI ? 0.0
+                                                       : r / std::tan(excess);
       double best_along = std::numeric_limits<double>::infinity();
       size_t best_q = m;
-      std::int64_t px0 = 1, px1 = 0, py0 = 1, py1 = 0, pz0 = 1, pz1 = 0;   // previous box (empty)
+      std::int64_t px0 = 1, px1 = 0, py0 = 1, py1 = 0, pz0 = 1, pz1 = 0;  // previous box (empty)
       for (int step = 0; step < steps; ++step) {
         const double t = std::min(options.min_width_m + r * step, options.max_width_m);
         if (t > best_along + 0.5 * r) break;
@@ -382,31 +417,35 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
         // atan(r / a) <= atan(r / (t - r/2)).
         if (t - 0.5 * r > exit_after) break;
         const Eigen::Vector3d c = p - t * n;
-        const Eigen::Vector3d lo = (c.array() - half) * x.inv_cell, hi = (c.array() + half) * x.inv_cell;
+        const Eigen::Vector3d lo = (c.array() - half) * x.inv_cell,
+                              hi = (c.array() + half) * x.inv_cell;
         const std::int64_t x0 = FloorToInt(lo.x()), x1 = FloorToInt(hi.x());
         const std::int64_t y0 = FloorToInt(lo.y()), y1 = FloorToInt(hi.y());
         const std::int64_t z0 = FloorToInt(lo.z()), z1 = FloorToInt(hi.z());
         if (x0 > x.cell_max[0] || x1 < x.cell_min[0] || y0 > x.cell_max[1] || y1 < x.cell_min[1] ||
             z0 > x.cell_max[2] || z1 < x.cell_min[2])
           break;
-        auto scan = [&](std::int64_t cx, std::int64_t cy, std::int64_t cz_begin, std::int64_t cz_end) {
-            for (std::int64_t cz = cz_begin; cz <= cz_end; ++cz) {
-              const Index::Slot* slot = x.Find(Index::Key(cx, cy, cz));
-              if (!slot) continue;
-              for (int s = slot->begin; s < slot->end; ++s) {
-                const Eigen::Vector3d d = x.position[static_cast<size_t>(s)] - p;
-                const double along = -d.dot(n);
-                if (along < options.min_width_m || along > options.max_width_m || along > best_along) continue;
-                if ((d + along * n).squaredNorm() > r2) continue;
-                if (along == best_along && x.original[static_cast<size_t>(s)] > x.original[best_q]) continue;
-                const Eigen::Vector3d& nq = x.normal[static_cast<size_t>(s)];
-                const Eigen::Vector3d u = d.normalized();   // p -> q
-                if (-u.dot(n_p) < cos_cone) continue;        // inside the cone at p (inward -n_p)
-                if (u.dot(nq) < cos_cone) continue;          // inside the cone at q (inward -nq, towards p)
-                best_along = along;
-                best_q = static_cast<size_t>(s);
-              }
+        auto scan = [&](std::int64_t cx, std::int64_t cy, std::int64_t cz_begin,
+                        std::int64_t cz_end) {
+          for (std::int64_t cz = cz_begin; cz <= cz_end; ++cz) {
+            const Index::Slot* slot = x.Find(Index::Key(cx, cy, cz));
+            if (!slot) continue;
+            for (int s = slot->begin; s < slot->end; ++s) {
+              const Eigen::Vector3d d = x.position[static_cast<size_t>(s)] - p;
+              const double along = -d.dot(n);
+              if (along < options.min_width_m || along > options.max_width_m || along > best_along)
+                continue;
+              if ((d + along * n).squaredNorm() > r2) continue;
+              if (along == best_along && x.original[static_cast<size_t>(s)] > x.original[best_q])
+                continue;
+              const Eigen::Vector3d& nq = x.normal[static_cast<size_t>(s)];
+              const Eigen::Vector3d u = d.normalized();  // p -> q
+              if (-u.dot(n_p) < cos_cone) continue;      // inside the cone at p (inward -n_p)
+              if (u.dot(nq) < cos_cone) continue;  // inside the cone at q (inward -nq, towards p)
+              best_along = along;
+              best_q = static_cast<size_t>(s);
             }
+          }
         };
         for (std::int64_t cx = x0; cx <= x1; ++cx) {
           const bool in_x = cx >= px0 && cx <= px1;
@@ -429,27 +468,52 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
 
   const int threads = std::max(1, options.num_threads);
   std::vector<std::pair<int, int>> pairs;
+  std::vector<int> pair_group;
+  // Group weights: the share of a group's pair searches that found a pair,
+  // with a prior of one half (Laplace-like), from the phases done so far. Every
+  // group starts equal; a group without antipodal pairs (a wall, the floor
+  // seen edge-on) soon gets few draws, one with many keeps its share.
+  std::vector<long> tries(groups.size(), 0), found(groups.size(), 0);
+  auto reweigh = [&]() {
+    double total = 0.0;
+    for (size_t g = 0; g < groups.size(); ++g) {
+      total += (static_cast<double>(found[g]) + 0.5) / (static_cast<double>(tries[g]) + 1.0);
+      cumulative[g] = total;
+    }
+  };
+  reweigh();
   // Phases of pairs [k0, k1): the first sized for the pairs needed, the next
   // ones from the yield seen so far (sizes depend on results only, not threads).
   long k0 = 0;
   while (k0 < max_pairs && static_cast<int>(out.size()) < options.num_samples) {
     const long remaining = options.num_samples - static_cast<long>(out.size());
-    const double per_pair = k0 == 0 || out.empty() ? angles * 0.5 : static_cast<double>(out.size()) / k0;
+    const double per_pair =
+        k0 == 0 || out.empty() ? angles * 0.5 : static_cast<double>(out.size()) / k0;
     const long want = static_cast<long>(std::ceil(1.1 * remaining / std::max(per_pair, 0.05))) + 8;
     const long k1 = std::min(max_pairs, k0 + std::max(want, 16L));
     pairs.assign(static_cast<size_t>(k1 - k0), {-1, -1});
+    pair_group.assign(static_cast<size_t>(k1 - k0), -1);
     auto work = [&](int t) {
-      for (long k = k0 + t; k < k1; k += threads) pairs[static_cast<size_t>(k - k0)] = find_pair(k);
+      for (long k = k0 + t; k < k1; k += threads)
+        pairs[static_cast<size_t>(k - k0)] = find_pair(k, &pair_group[static_cast<size_t>(k - k0)]);
     };
     std::vector<std::thread> pool;
     for (int t = 1; t < threads && t < k1 - k0; ++t) pool.emplace_back(work, t);
     work(0);
     for (auto& th : pool) th.join();
+    for (long k = k0; k < k1; ++k) {
+      const int g = pair_group[static_cast<size_t>(k - k0)];
+      if (g < 0) continue;
+      ++tries[static_cast<size_t>(g)];
+      found[static_cast<size_t>(g)] += pairs[static_cast<size_t>(k - k0)].second >= 0;
+    }
+    reweigh();
     for (long k = k0; k < k1 && static_cast<int>(out.size()) < options.num_samples; ++k) {
       const auto [a, b] = pairs[static_cast<size_t>(k - k0)];
       if (b < 0) continue;
       AppendApproaches(x.position[static_cast<size_t>(a)], x.position[static_cast<size_t>(b)],
-                       x.original[static_cast<size_t>(a)], x.original[static_cast<size_t>(b)], options, &out);
+                       x.original[static_cast<size_t>(a)], x.original[static_cast<size_t>(b)],
+                       options, &out);
     }
     k0 = k1;
   }
@@ -457,11 +521,12 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
 }
 
 std::vector<Candidate> SampleAntipodalCandidates(PointsView points, NormalsView normals,
-                                                 const SamplingOptions& options, std::uint64_t seed) {
+                                                 const SamplingOptions& options,
+                                                 std::uint64_t seed) {
   options.Validate();
   if (points.cols() != normals.cols())
-    throw std::invalid_argument("SampleAntipodalCandidates: " + std::to_string(points.cols()) + " points but " +
-                                std::to_string(normals.cols()) + " normals");
+    throw std::invalid_argument("SampleAntipodalCandidates: " + std::to_string(points.cols()) +
+                                " points but " + std::to_string(normals.cols()) + " normals");
   if (options.num_samples == 0) return {};
   return AntipodalSampler(points, normals, options).Sample(options, seed);
 }

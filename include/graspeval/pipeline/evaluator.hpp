@@ -108,7 +108,8 @@ struct EvaluatorOptions {
 
 /// Settings of one Rank() call. The first point of each sampled pair is drawn
 /// object by object: every object cluster with at least
-/// Evaluator::kMinSampledObjectPoints points gets an equal share of the draws.
+/// Evaluator::kMinSampledObjectPoints points starts with an equal share of the
+/// draws, which then follows its success in finding pairs (AntipodalSampler).
 struct RankOptions {
   /// Sampler settings. The Evaluator fills min_width_m and max_width_m from the
   /// gripper's opening range, viewpoint_B from its own, up_B from the support

@@ -103,10 +103,14 @@ class AntipodalSampler {
   /// Cost: O(N log N) for N points.
   ///
   /// `groups` (optional, one label a point: an object cluster >= 0, or -1)
-  /// shares the draws between objects: each pair's first point p is drawn from
-  /// a group picked uniformly among those with at least min_group_points
-  /// indexed points, so a small object in clutter gets as many candidates as
-  /// a large one; points labelled -1 are never p but may be the partner q.
+  /// shares the draws between objects: each pair search first picks one of the
+  /// groups with at least min_group_points indexed points, then draws its
+  /// first points p from it, so a small object in clutter gets as many
+  /// candidates as a large one. The groups start with equal weights; after
+  /// each batch of pair searches a group's weight becomes the share of its
+  /// searches that found a pair (with a prior of one half), so groups without
+  /// antipodal pairs (a wall, a floor fragment) stop taking the draws. Points
+  /// labelled -1 are never p but may be the partner q.
   AntipodalSampler(PointsView points, NormalsView normals, const SamplingOptions& index_options,
                    const std::vector<int>* groups = nullptr, int min_group_points = 50);
 
