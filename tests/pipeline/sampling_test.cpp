@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <set>
+#include <vector>
 
 #include "graspeval/pipeline/contour_normals.hpp"
 #include "graspeval/pipeline/results.hpp"
@@ -273,6 +274,85 @@ TEST(Ranking, OkFirstByScoreThenIndexRejectedLast) {
     EXPECT_EQ(r[static_cast<size_t>(i)].rank, ranks[i]);
   }
   EXPECT_EQ(ToString(GraspStatus::kCannotHold), "cannot_hold");
+}
+
+}  // namespace
+}  // namespace graspeval::pipeline
+
+namespace graspeval::pipeline {
+namespace {
+
+// Points on a whole sphere (centre c, radius r) on a Fibonacci lattice, with outward normals.
+void AddSphere(const Eigen::Vector3d& c, double r, int n, std::vector<Eigen::Vector3d>* pts,
+               std::vector<Eigen::Vector3d>* nrm) {
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - 2.0 * (i + 0.5) / n, rho = std::sqrt(1.0 - z * z), phi = golden * i;
+    const Eigen::Vector3d u(rho * std::cos(phi), rho * std::sin(phi), z);
+    pts->push_back(c + r * u);
+    nrm->push_back(u);
+  }
+}
+
+// A large dense sphere, a small sparse one and eight flat plates (no antipodal
+// pair at all), each its own group: the two spheres share the candidates, and
+// the plates, whose pair searches fail, stop taking the draws (with equal
+// shares throughout, 8 of 10 pair searches would fail and the sampler would
+// give up short of the candidates wanted).
+TEST(Sampling, GroupsShareTheCandidatesByTheirSuccess) {
+  std::vector<Eigen::Vector3d> pts, nrm;
+  std::vector<int> group;
+  AddSphere(Eigen::Vector3d(0.0, 0.0, 0.6), 0.035, 8000, &pts, &nrm);
+  group.resize(pts.size(), 0);
+  AddSphere(Eigen::Vector3d(0.2, 0.0, 0.6), 0.015, 600, &pts, &nrm);
+  group.resize(pts.size(), 1);
+  for (int plate = 0; plate < 8; ++plate) {
+    for (int i = 0; i < 20; ++i)
+      for (int j = 0; j < 20; ++j) {
+        pts.emplace_back(-0.3 + 0.003 * i, -0.3 + 0.08 * plate + 0.003 * j, 0.7);
+        nrm.emplace_back(0.0, 0.0, -1.0);
+      }
+    group.resize(pts.size(), 2 + plate);
+  }
+  Eigen::Matrix3Xd P(3, static_cast<Eigen::Index>(pts.size())), N(3, static_cast<Eigen::Index>(pts.size()));
+  for (size_t i = 0; i < pts.size(); ++i) {
+    P.col(static_cast<Eigen::Index>(i)) = pts[i];
+    N.col(static_cast<Eigen::Index>(i)) = nrm[i];
+  }
+  SamplingOptions o;
+  o.num_samples = 600;
+  o.viewpoint_B = Eigen::Vector3d(0.0, 0.0, -1.0);   // outside every object
+  auto shares = [&](const std::vector<Candidate>& c) {
+    std::vector<double> share(3, 0.0);
+    for (const Candidate& k : c)
+      share[static_cast<size_t>(std::min(2, group[static_cast<size_t>(k.point_a)]))] += 1.0 / c.size();
+    return share;
+  };
+  const std::vector<Candidate> plain = AntipodalSampler(P, N, o).Sample(o, 3);
+  const AntipodalSampler grouped(P, N, o, &group, 50);
+  EXPECT_EQ(grouped.num_groups(), 10);
+  const std::vector<Candidate> shared = grouped.Sample(o, 3);
+  ASSERT_EQ(static_cast<int>(shared.size()), o.num_samples);
+  const std::vector<double> a = shares(plain), b = shares(shared);
+  EXPECT_LT(a[1], 0.15) << "without groups the small sphere gets its share of the points";
+  EXPECT_GT(b[1], 0.35) << "with groups it gets about half of the candidates";
+  EXPECT_GT(b[0], 0.35);
+  EXPECT_EQ(b[2], 0.0) << "the plates have no antipodal pair";
+  // The same candidates for any thread count.
+  SamplingOptions two = o;
+  two.num_threads = 2;
+  const std::vector<Candidate> shared2 = grouped.Sample(two, 3);
+  ASSERT_EQ(shared2.size(), shared.size());
+  for (size_t k = 0; k < shared.size(); ++k) {
+    EXPECT_EQ(shared2[k].point_a, shared[k].point_a);
+    EXPECT_EQ(shared2[k].point_b, shared[k].point_b);
+  }
+}
+
+TEST(Sampling, GroupLabelsMustMatchThePoints) {
+  const Eigen::Matrix3Xd P = Eigen::Matrix3Xd::Random(3, 10), N = Eigen::Matrix3Xd::Random(3, 10);
+  const std::vector<int> labels(9, 0);
+  EXPECT_THROW(AntipodalSampler(P, N, SamplingOptions{}, &labels), std::invalid_argument);
 }
 
 }  // namespace
