@@ -14,7 +14,6 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
-
 #include "perception/grid.hpp"
 #include "perception/threads.hpp"
 
@@ -26,11 +25,13 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 using internal::Threads;
 
-// PCA of the neighbours: smallest-eigenvalue eigenvector and surface variation.
-void PcaNormal(const Eigen::Ref<const Eigen::Matrix3Xd>& points, Eigen::Index query, const int* ids, int count,
-               Eigen::Matrix3Xd* normals, Eigen::VectorXd* curvature) {
-  if (count < 3) return;
-  const Eigen::Vector3d ref = points.col(query);  // centring on the query keeps sums well conditioned
+// PCA of the neighbours: smallest-eigenvalue eigenvector and surface variation
+// (false when degenerate).
+bool Pca(const Eigen::Ref<const Eigen::Matrix3Xd>& points, Eigen::Index query, const int* ids,
+         int count, Eigen::Vector3d* normal, double* variation) {
+  if (count < 3) return false;
+  const Eigen::Vector3d ref =
+      points.col(query);  // centring on the query keeps sums well conditioned
   Eigen::Vector3d s = Eigen::Vector3d::Zero();
   Eigen::Matrix3d ss = Eigen::Matrix3d::Zero();
   for (int j = 0; j < count; ++j) {
@@ -44,10 +45,51 @@ void PcaNormal(const Eigen::Ref<const Eigen::Matrix3Xd>& points, Eigen::Index qu
   es.computeDirect(cov);
   const Eigen::Vector3d ev = es.eigenvalues();
   const double sum = ev.sum();
-  Eigen::Vector3d n = es.eigenvectors().col(0);
-  if (!(sum > 0) || !n.allFinite() || n.norm() < 0.5) return;
-  normals->col(query) = n.normalized();
-  (*curvature)[query] = std::max(0.0, ev[0]) / sum;
+  const Eigen::Vector3d n = es.eigenvectors().col(0);
+  if (!(sum > 0) || !n.allFinite() || n.norm() < 0.5) return false;
+  *normal = n.normalized();
+  *variation = std::max(0.0, ev[0]) / sum;
+  return true;
+}
+
+void PcaNormal(const Eigen::Ref<const Eigen::Matrix3Xd>& points, Eigen::Index query, const int* ids,
+               int count, Eigen::Matrix3Xd* normals, Eigen::VectorXd* curvature) {
+  Eigen::Vector3d n;
+  double variation = 0.0;
+  if (!Pca(points, query, ids, count, &n, &variation)) return;
+  normals->col(query) = n;
+  (*curvature)[query] = variation;
+}
+
+// Scale selection: the PCA of the k nearest of the neighbours given (any
+// order) and of all of them; the larger neighbourhood wins where its surface
+// variation is no larger (noise dominates there: a wider patch averages it
+// out), the smaller one elsewhere (curvature or an edge dominates: a wider
+// patch would bend the normal).
+void ScaleSelectedNormal(const Eigen::Ref<const Eigen::Matrix3Xd>& points, Eigen::Index query,
+                         const int* ids, const float* d2, int count, int k,
+                         std::vector<std::pair<float, int>>* scratch, Eigen::Matrix3Xd* normals,
+                         Eigen::VectorXd* curvature) {
+  if (count <= k) {
+    PcaNormal(points, query, ids, count, normals, curvature);
+    return;
+  }
+  scratch->resize(std::size_t(count));
+  for (int j = 0; j < count; ++j) (*scratch)[std::size_t(j)] = {d2[j], ids[j]};
+  std::nth_element(scratch->begin(), scratch->begin() + (k - 1), scratch->end());
+  std::vector<int> near(static_cast<std::size_t>(k), 0);
+  for (int j = 0; j < k; ++j) near[std::size_t(j)] = (*scratch)[std::size_t(j)].second;
+  Eigen::Vector3d n_small, n_large;
+  double v_small = 0.0, v_large = 0.0;
+  const bool small_ok = Pca(points, query, near.data(), k, &n_small, &v_small);
+  const bool large_ok = Pca(points, query, ids, count, &n_large, &v_large);
+  if (large_ok && (!small_ok || v_large <= v_small)) {
+    normals->col(query) = n_large;
+    (*curvature)[query] = v_large;
+  } else if (small_ok) {
+    normals->col(query) = n_small;
+    (*curvature)[query] = v_small;
+  }
 }
 
 struct Bounds {
@@ -84,19 +126,31 @@ class OrganizedKernel {
 
   // Pixels with skip[i] set are left NaN (skip may be null).
   OrganizedKernel(const Cloud& cloud, const NormalOptions& o, const Eigen::Vector3d& ref,
-                  const std::optional<Eigen::Vector3d>& flip_towards, const char* skip, NormalResult* res)
-      : p_(cloud.points.data()), w_(cloud.width), h_(cloud.height), r_(o.organized_window_px),
-        ratio_(o.max_depth_change_ratio), ref_(ref), flip_(flip_towards), skip_(skip), res_(res) {
+                  const std::optional<Eigen::Vector3d>& flip_towards, const char* skip,
+                  NormalResult* res)
+      : p_(cloud.points.data()),
+        w_(cloud.width),
+        h_(cloud.height),
+        r_(o.organized_window_px),
+        ratio_(o.max_depth_change_ratio),
+        ref_(ref),
+        flip_(flip_towards),
+        skip_(skip),
+        res_(res) {
     min_side_ = std::max(1, r_ * (2 * r_ + 1) / 4);
   }
 
   // Rows [v0, v1); returns the number of pixels given a normal.
   Eigen::Index RunBand(int v0, int v1) const {
-    std::vector<double> col(std::size_t(w_) * kChannels, 0.0), pre(std::size_t(w_ + 1) * kChannels, 0.0);
+    std::vector<double> col(std::size_t(w_) * kChannels, 0.0),
+        pre(std::size_t(w_ + 1) * kChannels, 0.0);
     for (int y = std::max(0, v0 - r_); y <= std::min(h_ - 1, v0 + r_); ++y) {
-      if (y > v0) AddRow<true, true, false>(y, 1.0, &col);
-      else if (y < v0) AddRow<true, false, true>(y, 1.0, &col);
-      else AddRow<true, false, false>(y, 1.0, &col);
+      if (y > v0)
+        AddRow<true, true, false>(y, 1.0, &col);
+      else if (y < v0)
+        AddRow<true, false, true>(y, 1.0, &col);
+      else
+        AddRow<true, false, false>(y, 1.0, &col);
     }
     Eigen::Index valid = 0;
     for (int v = v0; v < v1; ++v) {
@@ -132,12 +186,29 @@ class OrganizedKernel {
       const double a = x - rx, b = yy - ry, c = z - rz;
       const double sa = sign * a, sb = sign * b, sc = sign * c;
       if (kAddFull) {
-        dst[kFull] += sign; dst[kFull + 1] += sa; dst[kFull + 2] += sb; dst[kFull + 3] += sc;
-        dst[kFull + 4] += sa * a; dst[kFull + 5] += sa * b; dst[kFull + 6] += sa * c;
-        dst[kFull + 7] += sb * b; dst[kFull + 8] += sb * c; dst[kFull + 9] += sc * c;
+        dst[kFull] += sign;
+        dst[kFull + 1] += sa;
+        dst[kFull + 2] += sb;
+        dst[kFull + 3] += sc;
+        dst[kFull + 4] += sa * a;
+        dst[kFull + 5] += sa * b;
+        dst[kFull + 6] += sa * c;
+        dst[kFull + 7] += sb * b;
+        dst[kFull + 8] += sb * c;
+        dst[kFull + 9] += sc * c;
       }
-      if (kAddBelow) { dst[kBelow] += sign; dst[kBelow + 1] += sa; dst[kBelow + 2] += sb; dst[kBelow + 3] += sc; }
-      if (kAddAbove) { dst[kAbove] += sign; dst[kAbove + 1] += sa; dst[kAbove + 2] += sb; dst[kAbove + 3] += sc; }
+      if (kAddBelow) {
+        dst[kBelow] += sign;
+        dst[kBelow + 1] += sa;
+        dst[kBelow + 2] += sb;
+        dst[kBelow + 3] += sc;
+      }
+      if (kAddAbove) {
+        dst[kAbove] += sign;
+        dst[kAbove + 1] += sa;
+        dst[kAbove + 2] += sb;
+        dst[kAbove + 3] += sc;
+      }
     }
   }
 
@@ -173,8 +244,10 @@ class OrganizedKernel {
     for (int b = 0; b < 4; ++b)
       ok[b] = s[b][0] >= min_side_ - 0.5 && std::abs(s[b][3] - prc[2] * s[b][0]) <= tol * s[b][0];
     double tu[3], tv[3];
-    if (!Tangent(s[0], s[1], ok[0], ok[1], prc, tu) || !Tangent(s[2], s[3], ok[2], ok[3], prc, tv)) return 0;
-    Eigen::Vector3d n(tu[1] * tv[2] - tu[2] * tv[1], tu[2] * tv[0] - tu[0] * tv[2], tu[0] * tv[1] - tu[1] * tv[0]);
+    if (!Tangent(s[0], s[1], ok[0], ok[1], prc, tu) || !Tangent(s[2], s[3], ok[2], ok[3], prc, tv))
+      return 0;
+    Eigen::Vector3d n(tu[1] * tv[2] - tu[2] * tv[1], tu[2] * tv[0] - tu[0] * tv[2],
+                      tu[0] * tv[1] - tu[1] * tv[0]);
     const double len2 = n.squaredNorm();
     if (!(len2 > 0) || !std::isfinite(len2)) return 0;
     n *= 1.0 / std::sqrt(len2);
@@ -189,13 +262,17 @@ class OrganizedKernel {
     const double ns = n.dot(sum);
     const double num = cnt * n.dot(s2 * n) - ns * ns;
     const double den = cnt * s2.trace() - sum.squaredNorm();
-    n_out[0] = n.x(); n_out[1] = n.y(); n_out[2] = n.z();
+    n_out[0] = n.x();
+    n_out[1] = n.y();
+    n_out[2] = n.z();
     curv_out = den > 0 ? std::clamp(num / den, 0.0, 1.0 / 3.0) : 0.0;
     return 1;
   }
 
-  // Direction from box a's mean to box b's (both usable), or from the pixel to the one usable, scaled by counts.
-  static bool Tangent(const double* sa, const double* sb, bool ok_a, bool ok_b, const double* pr, double* t) {
+  // Direction from box a's mean to box b's (both usable), or from the pixel to the one usable,
+  // scaled by counts.
+  static bool Tangent(const double* sa, const double* sb, bool ok_a, bool ok_b, const double* pr,
+                      double* t) {
     if (ok_a && ok_b) {
       for (int c = 0; c < 3; ++c) t[c] = sb[0] * sa[c + 1] - sa[0] * sb[c + 1];
     } else if (ok_a) {
@@ -219,16 +296,21 @@ class OrganizedKernel {
 
 // Fills res->normals / curvature (already sized, any contents) for every pixel and
 // res->num_valid; flips towards *flip_towards in the same pass when given.
-void OrganizedNormals(const Cloud& cloud, const NormalOptions& o, const std::optional<Eigen::Vector3d>& flip_towards,
-                      const char* skip, NormalResult* res) {
+void OrganizedNormals(const Cloud& cloud, const NormalOptions& o,
+                      const std::optional<Eigen::Vector3d>& flip_towards, const char* skip,
+                      NormalResult* res) {
   const int h = cloud.height;
   Eigen::Vector3d ref = Eigen::Vector3d::Zero();
   for (Eigen::Index i = 0; i < cloud.size(); ++i)
-    if (internal::UsablePoint(cloud.points.col(i))) { ref = cloud.points.col(i); break; }
+    if (internal::UsablePoint(cloud.points.col(i))) {
+      ref = cloud.points.col(i);
+      break;
+    }
   const OrganizedKernel kernel(cloud, o, ref, flip_towards, skip, res);
   const int threads = Threads(o.num_threads);
   // A few bands per thread balance a loaded machine; each band re-reads 2 r + 1 rows.
-  const int bands = std::max(1, std::min(h / std::max(1, 2 * o.organized_window_px + 1), threads == 1 ? 1 : 4 * threads));
+  const int bands = std::max(
+      1, std::min(h / std::max(1, 2 * o.organized_window_px + 1), threads == 1 ? 1 : 4 * threads));
   Eigen::Index valid = 0;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : valid)
   for (int b = 0; b < bands; ++b) {
@@ -239,7 +321,9 @@ void OrganizedNormals(const Cloud& cloud, const NormalOptions& o, const std::opt
 }
 
 // Depth of a point for the organized tests: z in a camera frame, else the range.
-inline double Depth(const Eigen::Vector3d& p) { return std::abs(p.z()) > 0 ? std::abs(p.z()) : p.norm(); }
+inline double Depth(const Eigen::Vector3d& p) {
+  return std::abs(p.z()) > 0 ? std::abs(p.z()) : p.norm();
+}
 
 // Pixels whose (2 r + 1)^2 window holds an invalid pixel or a depth jump
 // (adjacent pixels whose depths differ by more than ratio of their depth):
@@ -293,8 +377,10 @@ double EstimateFocalPx(const Cloud& cloud) {
   std::vector<double> f;
   for (int v = 0; v < h; v += std::max(1, h / 64))
     for (int u = 0; u + 1 < w; ++u) {
-      const Eigen::Vector3d a = cloud.points.col(Eigen::Index(v) * w + u), b = cloud.points.col(Eigen::Index(v) * w + u + 1);
-      if (!internal::UsablePoint(a) || !internal::UsablePoint(b) || !(a.z() > 0) || !(b.z() > 0)) continue;
+      const Eigen::Vector3d a = cloud.points.col(Eigen::Index(v) * w + u),
+                            b = cloud.points.col(Eigen::Index(v) * w + u + 1);
+      if (!internal::UsablePoint(a) || !internal::UsablePoint(b) || !(a.z() > 0) || !(b.z() > 0))
+        continue;
       const double dx = std::abs(b.x() / b.z() - a.x() / a.z());
       if (dx > 0) f.push_back(1.0 / dx);
     }
@@ -310,7 +396,8 @@ double EstimateFocalPx(const Cloud& cloud) {
 // include the silhouettes of objects, where the grasps across a bottle or a
 // can make contact. Returns the number of pixels given a normal.
 Eigen::Index OrganizedEdgeNormals(const Cloud& cloud, const NormalOptions& o,
-                                  const std::optional<Eigen::Vector3d>& flip_towards, NormalResult* res) {
+                                  const std::optional<Eigen::Vector3d>& flip_towards,
+                                  NormalResult* res) {
   const int w = cloud.width, h = cloud.height, r = o.organized_window_px;
   const int threads = Threads(o.num_threads);
   const int min_count = std::max(4, (2 * r + 1) * (r + 1) / 4);
@@ -338,7 +425,8 @@ Eigen::Index OrganizedEdgeNormals(const Cloud& cloud, const NormalOptions& o,
       if (int(ids.size()) < min_count) continue;
       PcaNormal(cloud.points, i, ids.data(), int(ids.size()), &res->normals, &res->curvature);
       if (std::isnan(res->normals(0, i))) continue;
-      if (flip_towards && res->normals.col(i).dot(*flip_towards - p) < 0) res->normals.col(i) *= -1.0;
+      if (flip_towards && res->normals.col(i).dot(*flip_towards - p) < 0)
+        res->normals.col(i) *= -1.0;
       ++added;
     }
   }
@@ -352,23 +440,31 @@ void NormalOptions::Validate() const {
     throw std::invalid_argument(std::string("NormalOptions: field '") + field + "': " + what);
   };
   if (k < 3) bad("k", "must be >= 3");
+  if (scale_selection_factor < 2 || scale_selection_factor > 16)
+    bad("scale_selection_factor", "must be in [2, 16]");
   if (!(radius_m > 0) || !std::isfinite(radius_m)) bad("radius_m", "must be positive");
   if (viewpoint && !viewpoint->allFinite()) bad("viewpoint", "must be finite");
-  if (organized_window_px < 1 || organized_window_px > 100) bad("organized_window_px", "must be in [1, 100]");
+  if (organized_window_px < 1 || organized_window_px > 100)
+    bad("organized_window_px", "must be in [1, 100]");
   if (!(max_depth_change_ratio > 0)) bad("max_depth_change_ratio", "must be positive");
   if (orientation_graph_k < 2) bad("orientation_graph_k", "must be >= 2");
   if (num_threads < 0) bad("num_threads", "must be >= 0");
 }
 
-NormalOrientation OrientNormals(const PointsView& points, Eigen::Matrix3Xd* normals, NormalOrientation mode,
-                                const Eigen::Vector3d& viewpoint, int graph_k) {
-  if (normals->cols() != points.cols()) throw std::invalid_argument("OrientNormals: normals and points differ in size");
+NormalOrientation OrientNormals(const PointsView& points, Eigen::Matrix3Xd* normals,
+                                NormalOrientation mode, const Eigen::Vector3d& viewpoint,
+                                int graph_k) {
+  if (normals->cols() != points.cols())
+    throw std::invalid_argument("OrientNormals: normals and points differ in size");
   const Eigen::Index n = points.cols();
-  auto valid = [&](Eigen::Index i) { return internal::UsablePoint(points.col(i)) && normals->col(i).allFinite(); };
+  auto valid = [&](Eigen::Index i) {
+    return internal::UsablePoint(points.col(i)) && normals->col(i).allFinite();
+  };
   if (mode == NormalOrientation::kNone) return mode;
   if (mode == NormalOrientation::kAuto) {
     const Bounds b = FiniteBounds(points);
-    const bool inside = b.any && (viewpoint.array() >= b.lo.array()).all() && (viewpoint.array() <= b.hi.array()).all();
+    const bool inside = b.any && (viewpoint.array() >= b.lo.array()).all() &&
+                        (viewpoint.array() <= b.hi.array()).all();
     mode = inside ? NormalOrientation::kOutward : NormalOrientation::kViewpoint;
   }
   if (mode == NormalOrientation::kViewpoint) {
@@ -383,7 +479,10 @@ NormalOrientation OrientNormals(const PointsView& points, Eigen::Matrix3Xd* norm
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   Eigen::Index num_valid = 0;
   for (Eigen::Index i = 0; i < n; ++i)
-    if (valid(i)) { centroid += pts.col(i); ++num_valid; }
+    if (valid(i)) {
+      centroid += pts.col(i);
+      ++num_valid;
+    }
   if (num_valid == 0) return mode;
   centroid /= double(num_valid);
   const int k = std::max(2, graph_k) + 1;
@@ -395,7 +494,10 @@ NormalOrientation OrientNormals(const PointsView& points, Eigen::Matrix3Xd* norm
   });
   for (Eigen::Index i = 0; i < n; ++i)
     for (int j : knn[std::size_t(i)])
-      if (j != int(i)) { adj[std::size_t(i)].push_back(j); adj[std::size_t(j)].push_back(int(i)); }
+      if (j != int(i)) {
+        adj[std::size_t(i)].push_back(j);
+        adj[std::size_t(j)].push_back(int(i));
+      }
   std::vector<int> component(std::size_t(n), -1);
   std::vector<std::vector<int>> members;
   for (Eigen::Index s = 0; s < n; ++s) {
@@ -409,7 +511,10 @@ NormalOrientation OrientNormals(const PointsView& points, Eigen::Matrix3Xd* norm
       stack.pop_back();
       members.back().push_back(u);
       for (int v : adj[std::size_t(u)])
-        if (component[std::size_t(v)] < 0) { component[std::size_t(v)] = id; stack.push_back(v); }
+        if (component[std::size_t(v)] < 0) {
+          component[std::size_t(v)] = id;
+          stack.push_back(v);
+        }
     }
   }
   std::vector<char> done(std::size_t(n), 0);
@@ -419,7 +524,10 @@ NormalOrientation OrientNormals(const PointsView& points, Eigen::Matrix3Xd* norm
     double best = -1;
     for (int i : comp) {
       const double d = (pts.col(i) - centroid).squaredNorm();
-      if (d > best) { best = d; seed = i; }
+      if (d > best) {
+        best = d;
+        seed = i;
+      }
     }
     if (normals->col(seed).dot(pts.col(seed) - centroid) < 0) normals->col(seed) *= -1.0;
     std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
@@ -444,7 +552,8 @@ NormalOrientation OrientNormals(const PointsView& points, Eigen::Matrix3Xd* norm
   std::vector<int> parent(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) parent[std::size_t(i)] = int(i);
   auto find = [&](int x) {
-    while (parent[std::size_t(x)] != x) x = parent[std::size_t(x)] = parent[std::size_t(parent[std::size_t(x)])];
+    while (parent[std::size_t(x)] != x)
+      x = parent[std::size_t(x)] = parent[std::size_t(parent[std::size_t(x)])];
     return x;
   };
   const double kSmoothCos = std::cos(M_PI / 4);
@@ -458,7 +567,8 @@ NormalOrientation OrientNormals(const PointsView& points, Eigen::Matrix3Xd* norm
   }
   std::vector<double> vote(static_cast<std::size_t>(n), 0.0);
   for (Eigen::Index i = 0; i < n; ++i)
-    if (valid(i)) vote[std::size_t(find(int(i)))] += normals->col(i).dot(pts.col(i) - centroid) >= 0 ? 1 : -1;
+    if (valid(i))
+      vote[std::size_t(find(int(i)))] += normals->col(i).dot(pts.col(i) - centroid) >= 0 ? 1 : -1;
   for (Eigen::Index i = 0; i < n; ++i)
     if (valid(i) && vote[std::size_t(find(int(i)))] < 0) normals->col(i) *= -1.0;
   return mode;
@@ -469,47 +579,68 @@ NormalResult EstimateNormals(const Cloud& cloud, const NormalOptions& options) {
   const Eigen::Index n = cloud.size();
   NormalResult res;
   NormalMethod method = options.method;
-  if (method == NormalMethod::kAuto) method = cloud.organized() && cloud.height > 1 ? NormalMethod::kOrganized : NormalMethod::kKnn;
+  if (method == NormalMethod::kAuto)
+    method = cloud.organized() && cloud.height > 1 ? NormalMethod::kOrganized : NormalMethod::kKnn;
   if (method == NormalMethod::kOrganized && !cloud.organized())
-    throw std::invalid_argument("EstimateNormals: method organized needs an organized cloud (width x height == size)");
+    throw std::invalid_argument(
+        "EstimateNormals: method organized needs an organized cloud (width x height == size)");
   res.method = method;
   const int threads = Threads(options.num_threads);
-  const Eigen::Vector3d vp = options.viewpoint ? *options.viewpoint : cloud.viewpoint.value_or(Eigen::Vector3d::Zero());
+  const Eigen::Vector3d vp =
+      options.viewpoint ? *options.viewpoint : cloud.viewpoint.value_or(Eigen::Vector3d::Zero());
   NormalOrientation mode = options.orientation;
   if (method == NormalMethod::kOrganized) {
     if (mode == NormalOrientation::kAuto) mode = NormalOrientation::kViewpoint;
     res.normals.resize(3, n);  // every column is written by the kernel
     res.curvature.resize(n);
     const bool flip = mode == NormalOrientation::kViewpoint;
-    const std::optional<Eigen::Vector3d> flip_towards = flip ? std::optional<Eigen::Vector3d>(vp) : std::nullopt;
+    const std::optional<Eigen::Vector3d> flip_towards =
+        flip ? std::optional<Eigen::Vector3d>(vp) : std::nullopt;
     std::vector<char> skip;
     if (options.organized_edge_normals)
       skip = EdgeNearMask(cloud, options.organized_window_px, options.max_depth_change_ratio);
     OrganizedNormals(cloud, options, flip_towards, skip.empty() ? nullptr : skip.data(), &res);
-    if (options.organized_edge_normals) res.num_valid += OrganizedEdgeNormals(cloud, options, flip_towards, &res);
+    if (options.organized_edge_normals)
+      res.num_valid += OrganizedEdgeNormals(cloud, options, flip_towards, &res);
     if (flip) {
       res.orientation = mode;
       return res;
     }
-    res.orientation = OrientNormals(cloud.points, &res.normals, mode, vp, options.orientation_graph_k);
+    res.orientation =
+        OrientNormals(cloud.points, &res.normals, mode, vp, options.orientation_graph_k);
     return res;  // OrientNormals only flips signs: NaN columns and num_valid stand
   }
   res.normals = Eigen::Matrix3Xd::Constant(3, n, kNaN);
   res.curvature = Eigen::VectorXd::Constant(n, kNaN);
   if (n > 0) {
     const bool knn = method == NormalMethod::kKnn;
-    const double cell = knn ? internal::PointGrid::SuggestKnnCell(cloud.points, options.k) : options.radius_m;
+    const int k =
+        knn && options.scale_selection ? options.scale_selection_factor * options.k : options.k;
+    const double cell =
+        knn ? internal::PointGrid::SuggestKnnCell(cloud.points, k) : options.radius_m;
     const internal::PointGrid grid(cloud.points, cell);
-    const auto visit = [&](Eigen::Index q, const int* ids, const float*, int count, int) {
-      PcaNormal(cloud.points, q, ids, count, &res.normals, &res.curvature);
+    std::vector<std::vector<std::pair<float, int>>> scratch(std::size_t(std::max(1, threads)));
+    const auto visit = [&](Eigen::Index q, const int* ids, const float* d2, int count, int thread) {
+      if (knn && options.scale_selection)
+        ScaleSelectedNormal(cloud.points, q, ids, d2, count, options.k,
+                            &scratch[std::size_t(thread)], &res.normals, &res.curvature);
+      else
+        PcaNormal(cloud.points, q, ids, count, &res.normals, &res.curvature);
     };
-    if (knn) grid.ForEachKnn(options.k, threads, visit);
-    else grid.ForEachRadius(options.radius_m, threads, visit);
+    if (knn)
+      grid.ForEachKnn(k, threads, visit);
+    else
+      grid.ForEachRadius(options.radius_m, threads, visit);
   }
-  res.orientation = OrientNormals(cloud.points, &res.normals, mode, vp, options.orientation_graph_k);
+  res.orientation =
+      OrientNormals(cloud.points, &res.normals, mode, vp, options.orientation_graph_k);
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (res.normals.col(i).allFinite()) ++res.num_valid;
-    else { res.normals.col(i).setConstant(kNaN); res.curvature[i] = kNaN; }
+    if (res.normals.col(i).allFinite())
+      ++res.num_valid;
+    else {
+      res.normals.col(i).setConstant(kNaN);
+      res.curvature[i] = kNaN;
+    }
   }
   return res;
 }

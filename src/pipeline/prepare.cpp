@@ -84,6 +84,12 @@ collision::SceneOptions SceneOptionsFor(const std::optional<collision::SupportPl
 
 }  // namespace
 
+perception::NormalOptions PrepareOptions::DefaultNormals() {
+  perception::NormalOptions o;
+  o.scale_selection = true;
+  return o;
+}
+
 void PrepareOptions::Validate() const {
   auto bad = [](const char* field, const std::string& what) {
     throw std::invalid_argument(std::string("PrepareOptions.") + field + " " + what);

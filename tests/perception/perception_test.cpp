@@ -88,6 +88,45 @@ TEST(Normals, NoisySphereMedianUnderSixDegrees) {
   EXPECT_GT(outward, 0.99 * s.cloud.size());
 }
 
+// Scale selection: the wider neighbourhood where noise dominates, the k
+// nearest where curvature or an edge does (the benchmark's 20,000-point sphere).
+TEST(Normals, ScaleSelectionHalvesTheNoiseErrorAndKeepsCleanSurfaces) {
+  NormalOptions plain, selected;
+  selected.scale_selection = true;
+  const auto noisy = test::Sphere(20000, 0.05, Eigen::Vector3d::Zero(), 0.001);   // outward normals
+  const double noisy_plain = Median(AngleErrorsDeg(EstimateNormals(noisy.cloud, plain).normals, noisy.true_normals));
+  const double noisy_selected =
+      Median(AngleErrorsDeg(EstimateNormals(noisy.cloud, selected).normals, noisy.true_normals));
+  EXPECT_GT(noisy_plain, 6.0);
+  EXPECT_LT(noisy_selected, 4.0);
+  const auto clean = test::Sphere(20000, 0.05, Eigen::Vector3d::Zero(), 0.0);
+  const double clean_plain = Median(AngleErrorsDeg(EstimateNormals(clean.cloud, plain).normals, clean.true_normals));
+  const double clean_selected =
+      Median(AngleErrorsDeg(EstimateNormals(clean.cloud, selected).normals, clean.true_normals));
+  EXPECT_LE(clean_selected, clean_plain + 1e-6);
+  // A box's faces near its edges keep the k nearest: no wider blur there.
+  Cloud box;
+  Eigen::Matrix3Xd truth(3, 6 * 40 * 40);
+  box.points.resize(3, truth.cols());
+  Eigen::Index i = 0;
+  for (int axis = 0; axis < 3; ++axis)
+    for (double sign : {-1.0, 1.0})
+      for (int a = 0; a < 40; ++a)
+        for (int b = 0; b < 40; ++b, ++i) {
+          Eigen::Vector3d p;
+          p[axis] = sign * 0.03;
+          p[(axis + 1) % 3] = -0.03 + 0.06 * (a + 0.5) / 40;
+          p[(axis + 2) % 3] = -0.03 + 0.06 * (b + 0.5) / 40;
+          box.points.col(i) = p;   // centred on the origin: outward normals
+          truth.col(i) = Eigen::Vector3d::Unit(axis) * sign;
+        }
+  const double box_plain = Median(AngleErrorsDeg(EstimateNormals(box, plain).normals, truth));
+  const double box_selected = Median(AngleErrorsDeg(EstimateNormals(box, selected).normals, truth));
+  EXPECT_LE(box_selected, box_plain + 1e-6);
+  selected.scale_selection_factor = 1;
+  EXPECT_THROW(EstimateNormals(clean.cloud, selected), std::invalid_argument);
+}
+
 TEST(Normals, RadiusMethodOnSphere) {
   const auto s = test::Sphere(4000, 0.05, Eigen::Vector3d::Zero(), 0.0);
   NormalOptions o;

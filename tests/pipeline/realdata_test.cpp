@@ -73,7 +73,7 @@ TEST_P(RealRecording, RanksWithContactsOnTheSurfaceAndNoneOnThePlane) {
   pipeline::RankOptions ro;
   // Single views need more candidates: most meet the object's front or the
   // support, and only pairs across a silhouette hold with mu = 0.5.
-  ro.sampling.num_samples = rec.expect_holding_grasp && scene.cloud.organized() ? 2000 : 200;
+  ro.sampling.num_samples = rec.expect_holding_grasp && rec.input.mesh.empty() ? 2000 : 200;
   ro.keep_rejected = true;
   const pipeline::RankResult r = ev.Rank(ro);
   // Without a known holding grasp a view may have no pair inside the sampler's

@@ -42,8 +42,10 @@ struct PrepareOptions {
   std::optional<Eigen::Vector3d> viewpoint_B;
   /// Normal estimation for clouds read without normals. method kAuto:
   /// kOrganized (with organized_edge_normals) on organized clouds, kKnn
-  /// (k = 30) otherwise. The viewpoint field is ignored (viewpoint_B above).
-  perception::NormalOptions normals;
+  /// (k = 30, with scale selection against noise) otherwise. The viewpoint
+  /// field is ignored (viewpoint_B above).
+  perception::NormalOptions normals = DefaultNormals();
+  static perception::NormalOptions DefaultNormals();
   /// Turn the normals of silhouette points perpendicular to their viewing ray
   /// on single views whose normals were estimated here.
   bool correct_silhouettes = true;
