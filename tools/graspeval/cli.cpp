@@ -9,12 +9,4 @@ std::string Where(const std::string& file, long line, const std::string& field) 
   return out;
 }
 
-Runner AddUnbuiltCommand(CLI::App& root, const std::string& name, const std::string& summary) {
-  CLI::App* sub = root.add_subcommand(name, summary + " (not built yet)");
-  sub->allow_extras();
-  return [name]() -> int {
-    throw InputError("graspeval " + name + ": this subcommand is not built yet");
-  };
-}
-
 }  // namespace graspeval::cli

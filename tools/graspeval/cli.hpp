@@ -37,7 +37,4 @@ Runner AddNormalsCommand(CLI::App& root);
 Runner AddEvaluateCommand(CLI::App& root);
 Runner AddRankCommand(CLI::App& root);
 
-/// Registers a subcommand that is not built yet: it accepts anything and exits 2.
-Runner AddUnbuiltCommand(CLI::App& root, const std::string& name, const std::string& summary);
-
 }  // namespace graspeval::cli

@@ -293,7 +293,7 @@ nlohmann::json ResultJson(const pipeline::RankResult& result, const RunInfo& inf
   }
   const pipeline::RankSummary& s = result.summary;
   nlohmann::json counts = nlohmann::json::object();
-  for (int k = 0; k < 7; ++k)
+  for (int k = 0; k < pipeline::kNumGraspStatuses; ++k)
     if (s.status_counts[k] > 0) counts[std::string(pipeline::ToString(static_cast<pipeline::GraspStatus>(k)))] = s.status_counts[k];
   nlohmann::json summary = {
       {"candidates", s.candidates},
@@ -520,7 +520,7 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
                   s.total_s > 0 ? s.candidates / s.total_s : 0.0, write_s, out.wall_s);
     std::string report = buf;
     report += "  statuses:";
-    for (int k = 0; k < 7; ++k)
+    for (int k = 0; k < pipeline::kNumGraspStatuses; ++k)
       if (s.status_counts[k] > 0)
         report += " " + std::string(pipeline::ToString(static_cast<pipeline::GraspStatus>(k))) + " " + std::to_string(s.status_counts[k]);
     report += "\n";

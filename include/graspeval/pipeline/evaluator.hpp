@@ -141,7 +141,7 @@ struct RankSummary {
   /// those of them with at least one holding grasp among the candidates.
   int objects = 0;
   int objects_holding = 0;
-  int status_counts[7] = {0, 0, 0, 0, 0, 0, 0};   ///< per GraspStatus, indexed by its value
+  int status_counts[kNumGraspStatuses] = {};   ///< per GraspStatus, indexed by its value
   bool cancelled = false;      ///< the progress callback asked to stop
   int num_threads = 1;
   double normals_s = 0.0;      ///< left 0 by the Evaluator: the caller's normal estimation

@@ -24,7 +24,11 @@ enum class GraspStatus {
   kDegenerateNormals,  ///< contacts found but their normals are missing or unusable
   kSolverFailed,       ///< the required-force problem ended without an answer (numerical trouble)
   kCannotHold,         ///< the required force is infinite (infeasible) or above the gripper's max force
+  kLast = kCannotHold, ///< the last status above (not a status of its own); a new status goes before it
 };
+
+/// The number of statuses: their values are 0, 1, ..., kNumGraspStatuses - 1.
+inline constexpr int kNumGraspStatuses = static_cast<int>(GraspStatus::kLast) + 1;
 
 /// "ok", "invalid_pose", "in_collision", "no_contact", "degenerate_normals",
 /// "solver_failed", "cannot_hold".
