@@ -21,7 +21,7 @@ function(graspeval_add_library name)
 endfunction()
 
 add_subdirectory(socp)        # graspeval::socp        Eigen + SuiteSparse only
-add_subdirectory(core)        # graspeval::core        mechanics (contacts, grasp matrix, metrics)
+add_subdirectory(mechanics)   # graspeval::core        mechanics (contacts, grasp matrix, metrics)
 add_subdirectory(perception)  # graspeval::perception  readers, preprocessing, normals (PCL, OpenCV)
 add_subdirectory(collision)   # graspeval::collision   grippers, contact search (FCL)
 add_subdirectory(pipeline)    # graspeval::pipeline    sampling, evaluation, ranking
