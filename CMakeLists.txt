@@ -63,6 +63,11 @@ if(GRASPEVAL_BUILD_TOOLS)
   add_subdirectory(examples)
 endif()
 
+# PCL's estimators as an oracle, shared by the tests and the benchmarks.
+if(GRASPEVAL_BUILD_TESTS OR GRASPEVAL_BUILD_BENCHMARKS)
+  add_subdirectory(tests/support)
+endif()
+
 if(GRASPEVAL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -7,7 +7,8 @@ add_executable(graspeval_bench
   bench_completion.cpp
   bench_collision.cpp
   bench_pipeline.cpp)
-target_link_libraries(graspeval_bench PRIVATE graspeval::graspeval benchmark::benchmark graspeval_warnings)
+target_link_libraries(graspeval_bench PRIVATE graspeval::graspeval graspeval_test_support benchmark::benchmark
+  graspeval_warnings)
 target_include_directories(graspeval_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(graspeval_bench PRIVATE
   GRASPEVAL_REALDATA_DIR="${GRASPEVAL_REALDATA_DIR}"

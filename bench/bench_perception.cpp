@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "graspeval/perception/perception.hpp"
-#include "perception/reference.hpp"
+#include "support/reference.hpp"
 #include "perception/shapes.hpp"
 
 namespace {

@@ -9,5 +9,5 @@ graspeval_add_test(perception_completion_test
   LABELS unit)
 graspeval_add_test(perception_realdata_test
   SOURCES realdata_test.cpp
-  LIBS graspeval::perception
+  LIBS graspeval::perception graspeval_test_support
   LABELS realdata)

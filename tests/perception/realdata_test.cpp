@@ -7,7 +7,7 @@
 #include <Eigen/Geometry>
 
 #include "graspeval/perception/perception.hpp"
-#include "perception/reference.hpp"
+#include "support/reference.hpp"
 #include "perception/shapes.hpp"
 #include "test_util.hpp"
 

@@ -1,4 +1,4 @@
-#include "perception/reference.hpp"
+#include "support/reference.hpp"
 
 #include <limits>
 

@@ -1,4 +1,4 @@
-// Internal: PCL's own estimators on a graspeval::Cloud, for cross-checks in
+// Test support: PCL's own estimators on a graspeval::Cloud, for cross-checks in
 // the tests and for the benchmarks (the public API never exposes PCL). The
 // cloud is converted once at construction; Run* time only PCL's work.
 #pragma once

@@ -1,0 +1,15 @@
+# graspeval_test_support: PCL's own estimators (PclReference, PclLoadPcd) as an
+# oracle for the tests and the benchmarks. Static, not exported, not installed;
+# it is the only part of the build that needs PCL's features and io.
+add_library(graspeval_test_support STATIC reference.cpp)
+target_include_directories(graspeval_test_support PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+target_include_directories(graspeval_test_support SYSTEM PRIVATE
+  ${PCL_COMMON_INCLUDE_DIRS} ${PCL_IO_INCLUDE_DIRS} ${PCL_FEATURES_INCLUDE_DIRS} ${PCL_SEARCH_INCLUDE_DIRS})
+target_compile_definitions(graspeval_test_support PRIVATE ${PCL_DEFINITIONS})
+target_link_libraries(graspeval_test_support
+  PUBLIC graspeval::perception
+  PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES} ${PCL_FEATURES_LIBRARIES} ${PCL_SEARCH_LIBRARIES}
+          graspeval_warnings)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(graspeval_test_support PRIVATE OpenMP::OpenMP_CXX)
+endif()
