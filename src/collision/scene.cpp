@@ -221,7 +221,7 @@ Scene Scene::FromCloud(const Cloud& cloud, const SceneOptions& options) {
     if (!p.allFinite()) continue;
     ++finite;
     if (options.support_plane &&
-        options.support_plane->normal.dot(p) - options.support_plane->offset_m < options.plane_inlier_distance_m) {
+        options.support_plane->Height(p) < options.plane_inlier_distance_m) {
       continue;  // on or below the plane: the half-space stands for it
     }
     pts.push_back(p);

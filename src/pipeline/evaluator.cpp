@@ -5,13 +5,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
 #include <unordered_map>
 
 #include "pipeline/point_grid.hpp"
-#include <limits>
 
 namespace graspeval::pipeline {
 namespace {
@@ -108,7 +108,7 @@ Evaluator::Evaluator(collision::Scene scene, collision::ParallelJawGripper gripp
   for (Eigen::Index i = 0; i < points_.cols(); ++i) {
     const Eigen::Vector3d p = points_.col(i);
     if (!p.allFinite()) continue;
-    if (plane && plane->normal.dot(p) - plane->offset_m <= options_.plane_inlier_distance_m) continue;
+    if (plane && plane->Height(p) <= options_.plane_inlier_distance_m) continue;
     object.col(static_cast<Eigen::Index>(object_index.size())) = p;
     object_index.push_back(static_cast<int>(i));
   }
