@@ -43,6 +43,12 @@ if(GRASPEVAL_SANITIZE)
     add_link_options(-fsanitize=${s})
   endforeach()
   add_compile_options(-fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # Eigen stops trusting malloc's 16-byte alignment under AddressSanitizer and
+  # then over-allocates and offsets its heap blocks; PCL's prebuilt libraries
+  # free Eigen storage that our code allocated (and the reverse) with the plain
+  # scheme, which AddressSanitizer reports as a bad free. Its allocator aligns
+  # to 16 bytes on x86-64 as glibc does, so keep Eigen's default scheme.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # Heavy dependencies, found once here for the stages that need them.
