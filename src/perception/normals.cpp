@@ -66,19 +66,25 @@ void PcaNormal(const Eigen::Ref<const Eigen::Matrix3Xd>& points, Eigen::Index qu
 // variation is no larger (noise dominates there: a wider patch averages it
 // out), the smaller one elsewhere (curvature or an edge dominates: a wider
 // patch would bend the normal).
+struct ScaleScratch {
+  std::vector<std::pair<float, int>> by_distance;
+  std::vector<int> nearest;
+};
+
 void ScaleSelectedNormal(const Eigen::Ref<const Eigen::Matrix3Xd>& points, Eigen::Index query,
-                         const int* ids, const float* d2, int count, int k,
-                         std::vector<std::pair<float, int>>* scratch, Eigen::Matrix3Xd* normals,
-                         Eigen::VectorXd* curvature) {
+                         const int* ids, const float* d2, int count, int k, ScaleScratch* scratch,
+                         Eigen::Matrix3Xd* normals, Eigen::VectorXd* curvature) {
   if (count <= k) {
     PcaNormal(points, query, ids, count, normals, curvature);
     return;
   }
-  scratch->resize(std::size_t(count));
-  for (int j = 0; j < count; ++j) (*scratch)[std::size_t(j)] = {d2[j], ids[j]};
-  std::nth_element(scratch->begin(), scratch->begin() + (k - 1), scratch->end());
-  std::vector<int> near(static_cast<std::size_t>(k), 0);
-  for (int j = 0; j < k; ++j) near[std::size_t(j)] = (*scratch)[std::size_t(j)].second;
+  std::vector<std::pair<float, int>>& by_distance = scratch->by_distance;
+  by_distance.resize(std::size_t(count));
+  for (int j = 0; j < count; ++j) by_distance[std::size_t(j)] = {d2[j], ids[j]};
+  std::nth_element(by_distance.begin(), by_distance.begin() + (k - 1), by_distance.end());
+  std::vector<int>& near = scratch->nearest;
+  near.resize(std::size_t(k));
+  for (int j = 0; j < k; ++j) near[std::size_t(j)] = by_distance[std::size_t(j)].second;
   Eigen::Vector3d n_small, n_large;
   double v_small = 0.0, v_large = 0.0;
   const bool small_ok = Pca(points, query, near.data(), k, &n_small, &v_small);
@@ -619,7 +625,7 @@ NormalResult EstimateNormals(const Cloud& cloud, const NormalOptions& options) {
     const double cell =
         knn ? internal::PointGrid::SuggestKnnCell(cloud.points, k) : options.radius_m;
     const internal::PointGrid grid(cloud.points, cell);
-    std::vector<std::vector<std::pair<float, int>>> scratch(std::size_t(std::max(1, threads)));
+    std::vector<ScaleScratch> scratch(std::size_t(std::max(1, threads)));
     const auto visit = [&](Eigen::Index q, const int* ids, const float* d2, int count, int thread) {
       if (knn && options.scale_selection)
         ScaleSelectedNormal(cloud.points, q, ids, d2, count, options.k,

@@ -61,11 +61,10 @@ void UnorganizedRim(const Cloud& cloud, const Eigen::Vector3d& viewpoint,
                     std::vector<Eigen::Vector3d>* gap_dir) {
   const Eigen::Matrix3Xd& P = cloud.points;
   const Eigen::Index n = P.cols();
-  Eigen::Matrix3Xd usable = P;
-  for (Eigen::Index i = 0; i < n; ++i)
-    if (!internal::UsablePoint(P.col(i))) usable.col(i).setConstant(std::nan(""));
   const int kq = o.k + 1;  // the point itself comes back first
-  const internal::PointGrid grid(usable, internal::PointGrid::SuggestKnnCell(usable, kq));
+  // The grid indexes usable points only (internal::UsablePoint), so every
+  // neighbour it returns is one.
+  const internal::PointGrid grid(P, internal::PointGrid::SuggestKnnCell(P, kq));
   std::vector<char> is_rim(static_cast<size_t>(n), 0);
   std::vector<Eigen::Vector3d> dirs(static_cast<size_t>(n), Eigen::Vector3d::Zero());
   const int threads = Threads(o.num_threads);
