@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include "perception/file_util.hpp"
 #include "perception/image_io.hpp"
+#include "util/strict_json.hpp"
 
 namespace graspeval::perception {
 
@@ -51,15 +52,15 @@ void CheckPngStructure(const std::string& path) {
   std::size_t pos = 8;
   bool first = true, end = false;
   while (!end) {
-    if (bytes.size() - pos < 12) throw std::invalid_argument(path + ": broken PNG: truncated at byte " + std::to_string(pos));
+    if (bytes.size() - pos < 12) throw IoError(path, "broken PNG: truncated at byte " + std::to_string(pos));
     const std::uint32_t len = be32(pos);
-    if (len > bytes.size() - pos - 12) throw std::invalid_argument(path + ": broken PNG: chunk past the end of the file (truncated)");
+    if (len > bytes.size() - pos - 12) throw IoError(path, "broken PNG: chunk past the end of the file (truncated)");
     const std::string type = bytes.substr(pos + 4, 4);
-    if (first && type != "IHDR") throw std::invalid_argument(path + ": broken PNG: first chunk is not IHDR");
+    if (first && type != "IHDR") throw IoError(path, "broken PNG: first chunk is not IHDR");
     std::uint32_t crc = 0xFFFFFFFFu;
     for (std::size_t i = pos + 4; i < pos + 8 + len; ++i) crc = table[(crc ^ std::uint8_t(bytes[i])) & 0xFF] ^ (crc >> 8);
     if ((crc ^ 0xFFFFFFFFu) != be32(pos + 8 + len))
-      throw std::invalid_argument(path + ": broken PNG: CRC error in chunk '" + type + "'");
+      throw IoError(path, "broken PNG: CRC error in chunk '" + type + "'");
     end = type == "IEND";
     first = false;
     pos += 12 + len;
@@ -68,31 +69,33 @@ void CheckPngStructure(const std::string& path) {
 
 }  // namespace
 
-void CameraIntrinsics::Validate() const {
-  auto bad = [](const char* field, const std::string& what) {
-    throw std::invalid_argument(std::string("CameraIntrinsics: field '") + field + "': " + what);
-  };
-  if (width <= 0 || long(width) * long(height) > kMaxPixels) bad("width", "must be positive (and width x height at most 64 Mpx)");
-  if (height <= 0 || long(width) * long(height) > kMaxPixels) bad("height", "must be positive (and width x height at most 64 Mpx)");
-  if (!(fx > 0) || !std::isfinite(fx)) bad("fx", "must be positive and finite");
-  if (!(fy > 0) || !std::isfinite(fy)) bad("fy", "must be positive and finite");
-  if (!std::isfinite(cx)) bad("cx", "must be finite");
-  if (!std::isfinite(cy)) bad("cy", "must be finite");
-  if (!(depth_scale_m_per_unit > 0) || !std::isfinite(depth_scale_m_per_unit))
+namespace {
+
+// The checks of CameraIntrinsics::Validate; `bad(field, what)` does not return.
+template <typename Bad>
+void CheckIntrinsics(const CameraIntrinsics& c, Bad&& bad) {
+  if (c.width <= 0 || long(c.width) * long(c.height) > kMaxPixels) bad("width", "must be positive (and width x height at most 64 Mpx)");
+  if (c.height <= 0 || long(c.width) * long(c.height) > kMaxPixels) bad("height", "must be positive (and width x height at most 64 Mpx)");
+  if (!(c.fx > 0) || !std::isfinite(c.fx)) bad("fx", "must be positive and finite");
+  if (!(c.fy > 0) || !std::isfinite(c.fy)) bad("fy", "must be positive and finite");
+  if (!std::isfinite(c.cx)) bad("cx", "must be finite");
+  if (!std::isfinite(c.cy)) bad("cy", "must be finite");
+  if (!(c.depth_scale_m_per_unit > 0) || !std::isfinite(c.depth_scale_m_per_unit))
     bad("depth_scale_m_per_unit", "must be positive and finite");
+}
+
+}  // namespace
+
+void CameraIntrinsics::Validate() const {
+  CheckIntrinsics(*this, [](const char* field, const char* what) {
+    throw std::invalid_argument(std::string("CameraIntrinsics: field '") + field + "': " + what);
+  });
 }
 
 CameraIntrinsics ReadIntrinsicsJson(const std::string& path) {
   const std::string text = internal::ReadFileBytes(path);
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
-  } catch (const nlohmann::json::exception& e) {  // e.g. a number beyond double's range
-    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
-  }
-  if (!j.is_object()) throw std::invalid_argument(path + ": expected a JSON object");
+  const nlohmann::json j = ::graspeval::internal::ParseJsonStrict(path, text);
+  if (!j.is_object()) throw IoError(path, "expected a JSON object");
   auto number = [&](const char* key) -> double {
     if (!j.contains(key)) FailField(path, key, "missing");
     const auto& v = j[key];
@@ -112,25 +115,18 @@ CameraIntrinsics ReadIntrinsicsJson(const std::string& path) {
   c.cx = number("cx");
   c.cy = number("cy");
   c.depth_scale_m_per_unit = number("depth_scale_m_per_unit");
-  try {
-    c.Validate();
-  } catch (const std::invalid_argument& e) {
-    std::string msg = e.what();
-    const std::string prefix = "CameraIntrinsics: ";
-    if (msg.compare(0, prefix.size(), prefix) == 0) msg = msg.substr(prefix.size());
-    throw std::invalid_argument(path + ": " + msg);
-  }
+  CheckIntrinsics(c, [&](const char* field, const char* what) { FailField(path, field, what); });
   return c;
 }
 
 DepthImage ReadDepthImage(const std::string& path) {
   {
     std::ifstream probe(path, std::ios::binary);
-    if (!probe) throw std::invalid_argument(path + ": cannot open for reading");
+    if (!probe) throw IoError(path, "cannot open for reading");
   }
   long w = 0, h = 0;
   if (PngSize(path, &w, &h) && (w <= 0 || h <= 0 || w * h > kMaxPixels))
-    throw std::invalid_argument(path + ": PNG header declares " + std::to_string(w) + " x " + std::to_string(h) + " pixels (absurd)");
+    throw IoError(path, "PNG header declares " + std::to_string(w) + " x " + std::to_string(h) + " pixels (absurd)");
   if (w > 0) CheckPngStructure(path);
   unsigned char magic[4] = {0, 0, 0, 0};
   {
@@ -142,7 +138,7 @@ DepthImage ReadDepthImage(const std::string& path) {
       (magic[0] == 'M' && magic[1] == 'M' && magic[2] == 0 && magic[3] == 42))
     return internal::DecodeTiffGray(path);
   if (magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 && magic[3] == 0x01) return internal::DecodeExrGray(path);
-  throw std::invalid_argument(path + ": cannot decode image: not a PNG, TIFF or OpenEXR file");
+  throw IoError(path, "cannot decode image: not a PNG, TIFF or OpenEXR file");
 }
 
 Cloud DepthToCloud(const DepthImage& depth, const CameraIntrinsics& c) {
@@ -178,11 +174,11 @@ Cloud ReadDepthCloud(const std::string& depth_path, const std::string& intrinsic
   const CameraIntrinsics c = ReadIntrinsicsJson(intrinsics_path);
   long w = 0, h = 0;
   if (PngSize(depth_path, &w, &h) && (w != c.width || h != c.height))
-    throw std::invalid_argument(depth_path + ": image is " + std::to_string(w) + " x " + std::to_string(h) + " but " +
+    throw IoError(depth_path, "image is " + std::to_string(w) + " x " + std::to_string(h) + " but " +
                                 intrinsics_path + " says " + std::to_string(c.width) + " x " + std::to_string(c.height));
   const DepthImage d = ReadDepthImage(depth_path);
   if (d.rows() != c.height || d.cols() != c.width)
-    throw std::invalid_argument(depth_path + ": image is " + std::to_string(d.cols()) + " x " + std::to_string(d.rows()) + " but " +
+    throw IoError(depth_path, "image is " + std::to_string(d.cols()) + " x " + std::to_string(d.rows()) + " but " +
                                 intrinsics_path + " says " + std::to_string(c.width) + " x " + std::to_string(c.height));
   return DepthToCloud(d, c);
 }

@@ -14,13 +14,13 @@ namespace graspeval::perception::internal {
 
 std::string ReadFileBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw std::invalid_argument(path + ": cannot open for reading");
+  if (!in) throw IoError(path, "cannot open for reading");
   const std::streamoff size = in.tellg();
-  if (size < 0) throw std::invalid_argument(path + ": cannot read (not a regular file?)");
-  if (std::uint64_t(size) > kMaxFileBytes) throw std::invalid_argument(path + ": file too large");
+  if (size < 0) throw IoError(path, "cannot read (not a regular file?)");
+  if (std::uint64_t(size) > kMaxFileBytes) throw IoError(path, "file too large");
   std::string bytes(std::size_t(size), '\0');
   in.seekg(0);
-  if (size > 0 && !in.read(bytes.data(), size)) throw std::invalid_argument(path + ": read error");
+  if (size > 0 && !in.read(bytes.data(), size)) throw IoError(path, "read error");
   return bytes;
 }
 
@@ -29,18 +29,18 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
   {
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) throw std::invalid_argument(path + ": cannot open for writing: " + std::strerror(errno));
+    if (!f) throw IoError(path, std::string("cannot open for writing: ") + std::strerror(errno));
     const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
     const bool closed = std::fclose(f) == 0;
     if (!ok || !closed) {
       std::remove(tmp.c_str());
-      throw std::invalid_argument(path + ": write failed");
+      throw IoError(path, "write failed");
     }
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const int err = errno;
     std::remove(tmp.c_str());
-    throw std::invalid_argument(path + ": cannot rename into place: " + std::strerror(err));
+    throw IoError(path, std::string("cannot rename into place: ") + std::strerror(err));
   }
 }
 

@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "graspeval/io_error.hpp"
 #include "util/printable.hpp"
 
 namespace graspeval::perception::internal {
@@ -12,22 +13,19 @@ namespace graspeval::perception::internal {
 /// Largest file a reader accepts, bytes.
 inline constexpr std::uint64_t kMaxFileBytes = std::uint64_t(4) << 30;
 
-/// Reads the whole file; throws std::invalid_argument "PATH: cannot open ..." .
+/// Reads the whole file; throws IoError "PATH: cannot open ..." .
 std::string ReadFileBytes(const std::string& path);
 
 /// Writes `bytes` to a temporary file beside `path`, then renames it over
-/// `path`. Throws std::invalid_argument when it cannot; removes the temporary.
+/// `path`. Throws IoError when it cannot; removes the temporary.
 void WriteFileAtomically(const std::string& path, const std::string& bytes);
 
 [[noreturn]] inline void Fail(const std::string& path, long line, const std::string& what) {
-  std::string msg = path;
-  if (line > 0) msg += ":" + std::to_string(line);
-  throw std::invalid_argument(msg + ": " + ::graspeval::internal::Printable(what));
+  throw IoError(path, line, {}, ::graspeval::internal::Printable(what));
 }
 
 [[noreturn]] inline void FailField(const std::string& path, const std::string& field, const std::string& what) {
-  throw std::invalid_argument(path + ": field '" + field +
-                              "': " + ::graspeval::internal::Printable(what));
+  throw IoError(path, 0, field, ::graspeval::internal::Printable(what));
 }
 
 /// Lower-case extension including the dot ("" when none).

@@ -1,4 +1,5 @@
 #include "perception/image_io.hpp"
+#include "graspeval/io_error.hpp"
 
 #include <png.h>
 #include <tiffio.h>
@@ -54,10 +55,10 @@ void TiffSilent(const char*, const char*, va_list) {}
 DepthImage DecodePngGray(const std::string& path) {
   File file;
   file.f = std::fopen(path.c_str(), "rb");
-  if (!file.f) throw std::invalid_argument(path + ": cannot open for reading");
+  if (!file.f) throw IoError(path, "cannot open for reading");
   PngMessage message;
   png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &message, PngError, PngWarning);
-  if (!png) throw std::invalid_argument(path + ": cannot decode PNG (out of memory)");
+  if (!png) throw IoError(path, "cannot decode PNG (out of memory)");
   png_infop info = png_create_info_struct(png);
   // Everything that must survive a longjmp lives outside the protected part.
   std::vector<png_bytep> rows;
@@ -67,8 +68,7 @@ DepthImage DecodePngGray(const std::string& path) {
   std::string why;
   if (setjmp(png_jmpbuf(png))) {
     png_destroy_read_struct(&png, &info, nullptr);
-    throw std::invalid_argument(path +
-                                ": cannot decode PNG: " + (why.empty() ? message.text : why));
+    throw IoError(path, "cannot decode PNG: " + (why.empty() ? message.text : why));
   }
   if (!info) png_error(png, "out of memory");
   png_init_io(png, file.f);
@@ -118,7 +118,7 @@ DepthImage DecodeTiffGray(const std::string& path) {
   TIFFSetWarningHandler(TiffSilent);
   std::unique_ptr<TIFF, void (*)(TIFF*)> tif(TIFFOpen(path.c_str(), "r"), TIFFClose);
   auto fail = [&](const std::string& what) -> DepthImage {
-    throw std::invalid_argument(path + ": cannot decode TIFF: " + what);
+    throw IoError(path, "cannot decode TIFF: " + what);
   };
   if (!tif) return fail(tiff_message.empty() ? "not a TIFF file" : tiff_message);
   std::uint32_t width = 0, height = 0;
@@ -200,7 +200,7 @@ DepthImage DecodeExrGray(const std::string& path) {
     const Imath::Box2i dw = header.dataWindow();
     const long width = long(dw.max.x) - dw.min.x + 1, height = long(dw.max.y) - dw.min.y + 1;
     if (width <= 0 || height <= 0 || width * height > kMaxPixels)
-      throw std::invalid_argument(path + ": cannot decode EXR: " + std::to_string(width) + " x " +
+      throw IoError(path, "cannot decode EXR: " + std::to_string(width) + " x " +
                                   std::to_string(height) + " pixels (absurd)");
     const Imf::ChannelList& channels = header.channels();
     const char* name = nullptr;
@@ -213,7 +213,7 @@ DepthImage DecodeExrGray(const std::string& path) {
     for (auto it = channels.begin(); it != channels.end(); ++it) ++count;
     if (!name) {
       if (count != 1)
-        throw std::invalid_argument(path + ": cannot decode EXR: no Z, Y or R channel among " +
+        throw IoError(path, "cannot decode EXR: no Z, Y or R channel among " +
                                     std::to_string(count));
       name = channels.begin().name();
     }
@@ -229,7 +229,7 @@ DepthImage DecodeExrGray(const std::string& path) {
   } catch (const std::invalid_argument&) {
     throw;
   } catch (const std::exception& e) {
-    throw std::invalid_argument(path + ": cannot decode EXR: " + e.what());
+    throw IoError(path, std::string("cannot decode EXR: ") + e.what());
   }
 }
 

@@ -18,7 +18,7 @@ constexpr char kMagic[] = "\x93NUMPY";
 constexpr std::size_t kMagicSize = 6;
 
 [[noreturn]] void Fail(const std::string& path, const std::string& what) {
-  throw std::invalid_argument(path + ": npy: " + ::graspeval::internal::Printable(what));
+  throw IoError(path, "npy: " + ::graspeval::internal::Printable(what));
 }
 
 bool LittleEndianHost() {

@@ -11,6 +11,7 @@
 
 #include "graspeval/perception/io.hpp"
 #include "perception/file_util.hpp"
+#include "perception/lzf.hpp"
 #include "perception/text_util.hpp"
 #include "util/printable.hpp"
 

@@ -223,7 +223,7 @@ Cloud ReadCloud(const std::string& path) {
   if (ext == ".pcd") return ReadPcd(path);
   if (ext == ".ply") return ReadPlyCloud(path);
   if (ext == ".xyz" || ext == ".txt" || ext == ".pts" || ext == ".csv") return ReadXyz(path);
-  throw std::invalid_argument(path + ": unsupported cloud format '" + ext + "' (expected .pcd, .ply, .xyz, .txt, .pts, .csv)");
+  throw IoError(path, "unsupported cloud format '" + ext + "' (expected .pcd, .ply, .xyz, .txt, .pts, .csv)");
 }
 
 Mesh ReadMesh(const std::string& path) {
@@ -238,7 +238,7 @@ Mesh ReadMesh(const std::string& path) {
     for (std::size_t i = 0; i < d.triangles.size(); ++i) m.triangles.col(Eigen::Index(i)) = d.triangles[i];
     return m;
   }
-  throw std::invalid_argument(path + ": unsupported mesh format '" + ext + "' (expected .ply, .obj, .stl)");
+  throw IoError(path, "unsupported mesh format '" + ext + "' (expected .ply, .obj, .stl)");
 }
 
 }  // namespace graspeval::perception

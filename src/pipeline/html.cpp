@@ -350,11 +350,7 @@ HtmlReport WriteGraspsHtml(const std::string& path, const Cloud& cloud,
   page += "\n</script>\n<script>";
   page += internal::kPageScript;
   page += "</script>\n</body>\n</html>\n";
-  try {
-    perception::internal::WriteFileAtomically(path, page);
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(e.what());
-  }
+  perception::internal::WriteFileAtomically(path, page);
   report.bytes = page.size();
   return report;
 }

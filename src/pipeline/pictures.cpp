@@ -46,15 +46,6 @@ std::pair<double, double> Percentiles(std::vector<double> v, double lo, double h
   return {at(lo), at(hi)};
 }
 
-// The one atomic writer (a temporary beside `path`, then a rename), with the
-// pictures' error type.
-void WriteAtomically(const std::string& path, const std::string& bytes) {
-  try {
-    perception::internal::WriteFileAtomically(path, bytes);
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(e.what());
-  }
-}
 
 }  // namespace
 
@@ -124,7 +115,7 @@ void WriteGraspsPly(const std::string& path, PointsView points, const std::vecto
       }
     }
   }
-  WriteAtomically(path, f.str());
+  perception::internal::WriteFileAtomically(path, f.str());
 }
 
 void RenderOptions::Validate() const {
@@ -493,7 +484,7 @@ void WriteGraspsPng(const std::string& path, const Cloud& cloud,
 
   cv::Mat out;
   cv::cvtColor(canvas.image, out, cv::COLOR_BGR2RGB);
-  WriteAtomically(path,
+  perception::internal::WriteFileAtomically(path,
                   perception::internal::EncodePngRgb(out.cols, out.rows, out.ptr<std::uint8_t>(0),
                                                      static_cast<long>(out.step)));
 }

@@ -1,5 +1,6 @@
 // CBF reader and writer.
 #include "graspeval/socp/cbf.hpp"
+#include "graspeval/io_error.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -49,8 +50,7 @@ class Reader {
   }
 
   [[noreturn]] void Fail(long line, const std::string& what) const {
-    throw std::invalid_argument(name_ + ":" + std::to_string(line) + ": " +
-                                ::graspeval::internal::Printable(what));
+    throw IoError(name_, line, {}, ::graspeval::internal::Printable(what));
   }
 
   bool AtEnd() const { return next_ >= lines_.size(); }
@@ -356,10 +356,10 @@ CbfModel ParseCbf(const std::string& text, const std::string& name) {
 
 CbfModel ReadCbfFile(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::invalid_argument(path + ": cannot open file");
+  if (!f) throw IoError(path, "cannot open file");
   std::stringstream ss;
   ss << f.rdbuf();
-  if (f.bad()) throw std::invalid_argument(path + ": read error");
+  if (f.bad()) throw IoError(path, "read error");
   return ParseCbf(ss.str(), path);
 }
 

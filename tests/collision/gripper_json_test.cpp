@@ -77,6 +77,9 @@ TEST(CollisionGripperJson, ErrorsNameTheField) {
   // out_of_range, not as a parse error).
   const std::string overflow = ErrorOf(with("\"width_m\": 0.02", "\"width_m\": 2e999"));
   EXPECT_NE(overflow.find("gripper_json_test.json: malformed JSON"), std::string::npos) << overflow;
+  // A repeated key would otherwise keep its last value silently.
+  const std::string twice = ErrorOf(with("\"max_opening_m\": 0.08", "\"max_opening_m\": 0.08, \"max_opening_m\": 0.2"));
+  EXPECT_NE(twice.find("gripper_json_test.json: duplicate key 'max_opening_m'"), std::string::npos) << twice;
   const std::string multi = ErrorOf(R"({"type": "multi_finger", "fingertips": [
       {"position_m": [0.05, 0, 0], "closing_direction": [-1, 0, 0], "travel_m": 0.05, "radius_m": 0.01},
       {"position_m": [-0.05, 0, 0], "closing_direction": [1, 0, 0], "travel_m": 0.05, "radius_m": 0}]})");

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "graspeval/perception/perception.hpp"
+#include "perception/lzf.hpp"
 #include "perception/shapes.hpp"
 #include "test_util.hpp"
 #include "util/printable.hpp"
@@ -366,7 +367,49 @@ TEST(BadInput, DepthAndIntrinsics) {
   WriteFile(json, "{not json");
   EXPECT_NE(ErrorOf([&] { ReadIntrinsicsJson(json); }).find(json), std::string::npos);
   WriteFile(json, R"({"width": 640, "height": 480, "fx": 1e999, "fy": 525, "cx": 320, "cy": 240, "depth_scale_m_per_unit": 0.001})");
-  EXPECT_NE(ErrorOf([&] { ReadIntrinsicsJson(json); }).find(json + ": not valid JSON"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadIntrinsicsJson(json); }).find(json + ": malformed JSON"), std::string::npos);
+}
+
+// Every reader and writer throws the one file error, with its parts.
+TEST(BadInput, FileErrorsAreIoErrorsWithFileLineAndField) {
+  const std::string xyz = TmpPath("bad_line.xyz");
+  WriteFile(xyz, "0 0 1\n0 0 1\n0 zero 1\n");
+  try {
+    ReadCloud(xyz);
+    FAIL() << "no error";
+  } catch (const IoError& e) {
+    EXPECT_EQ(e.file(), xyz);
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_EQ(std::string(e.what()).rfind(xyz + ":3: ", 0), 0u) << e.what();
+  }
+  const std::string json = TmpPath("k_field.json");
+  WriteFile(json, R"({"width": 640, "height": 480, "fx": 0, "fy": 525, "cx": 320, "cy": 240, "depth_scale_m_per_unit": 0.001})");
+  try {
+    ReadIntrinsicsJson(json);
+    FAIL() << "no error";
+  } catch (const IoError& e) {
+    EXPECT_EQ(e.file(), json);
+    EXPECT_EQ(e.field(), "fx");
+  }
+  EXPECT_THROW(ReadCloud(TmpPath("no_such_cloud.pcd")), IoError);
+  EXPECT_THROW(WritePly(test::Sphere(10, 0.05, Eigen::Vector3d(0, 0, 0.5), 0).cloud, TmpPath("no_such_dir/x.ply")), IoError);
+}
+
+// Intrinsics are parsed by the strict JSON reader: a repeated key is an error
+// (it would otherwise silently keep the last value), syntax errors name the
+// line, and keys it does not know (a "source" note, distortion) are allowed.
+TEST(BadInput, IntrinsicsJsonIsReadStrictly) {
+  const std::string json = TmpPath("k_strict.json");
+  WriteFile(json, "{\"width\": 640, \"height\": 480, \"fx\": 525, \"fy\": 525,\n \"cx\": 320, \"cy\": 240,\n"
+                  " \"fx\": 600, \"depth_scale_m_per_unit\": 0.001}");
+  EXPECT_NE(ErrorOf([&] { ReadIntrinsicsJson(json); }).find(json + ": duplicate key 'fx'"), std::string::npos);
+  WriteFile(json, "{\"width\": 640,\n \"height\": 480,\n \"fx\" 525}");
+  EXPECT_NE(ErrorOf([&] { ReadIntrinsicsJson(json); }).find(json + ":3: malformed JSON"), std::string::npos);
+  WriteFile(json, R"({"width": 640, "height": 480, "fx": 525, "fy": 525, "cx": 320, "cy": 240,
+                      "depth_scale_m_per_unit": 0.001, "source": "a note", "distortion": [0.1, 0.0]})");
+  const CameraIntrinsics k = ReadIntrinsicsJson(json);
+  EXPECT_EQ(k.width, 640);
+  EXPECT_DOUBLE_EQ(k.fx, 525.0);
 }
 
 #ifdef GRASPEVAL_CLI

@@ -244,6 +244,22 @@ TEST(InferredPolicy, BadFactorIsRejected) {
   EXPECT_THROW(eo.Validate(), std::invalid_argument);
 }
 
+// A picture that cannot be written is a file error naming it, as for every writer.
+TEST(Pictures, AnUnwritablePathIsAnIoError) {
+  Eigen::Matrix3Xd p(3, 2);
+  p << 0, 0.1, 0, 0, 0.5, 0.5;
+  const std::string path = TmpPath("no_such_dir/grasps.ply");
+  try {
+    pipeline::WriteGraspsPly(path, p, {});
+    FAIL() << "no error";
+  } catch (const IoError& e) {
+    EXPECT_EQ(e.file(), path);
+  }
+  Cloud cloud;
+  cloud.points = p;
+  EXPECT_THROW(pipeline::WriteGraspsPng(TmpPath("no_such_dir/grasps.png"), cloud, {}), IoError);
+}
+
 TEST(Pictures, CompletedPointsAreBlueInThePly) {
   Eigen::Matrix3Xd p(3, 2);
   p << 0, 0.1, 0, 0, 0.5, 0.5;

@@ -1,7 +1,6 @@
 # The command-line tool. Its parsing code is a static library so that tests
 # can exercise it directly.
 add_library(graspeval_cli_lib STATIC
-  cli.cpp
   cmd_socp.cpp
   cmd_score.cpp
   cmd_normals.cpp

@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "graspeval/io_error.hpp"
+
 namespace graspeval::cli {
 
 /// Exit codes of the command-line contract.
@@ -16,16 +18,17 @@ inline constexpr int kExitOk = 0;          ///< the run completed, whatever the 
 inline constexpr int kExitInternal = 1;    ///< a bug: an unexpected exception
 inline constexpr int kExitBadInput = 2;    ///< bad usage or bad input
 
-/// Bad usage or bad input: printed as one line on stderr, exit code 2.
-/// Build the message with Where() so that it names the file, line and field.
-class InputError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+/// Bad usage or bad input: printed as one line on stderr, exit code 2. The
+/// library's file error, so a file the library rejects and a flag the command
+/// line rejects end the same way. Build the message with Where() so that it
+/// names the file, line and field.
+using InputError = ::graspeval::IoError;
 
-/// "FILE:LINE: field 'F': " prefix pieces, each optional (line <= 0 or empty
+/// "FILE:LINE: field 'F'" prefix pieces, each optional (line <= 0 or empty
 /// field leave it out).
-std::string Where(const std::string& file, long line = 0, const std::string& field = {});
+inline std::string Where(const std::string& file, long line = 0, const std::string& field = {}) {
+  return ::graspeval::IoError::Where(file, line, field);
+}
 
 /// A subcommand's body, run after the command line parsed.
 using Runner = std::function<int()>;

@@ -1,6 +1,7 @@
 #include "gripper_json.hpp"
 
 #include "cli.hpp"
+#include "util/strict_json.hpp"
 
 #include <Eigen/Geometry>
 
@@ -243,17 +244,7 @@ GripperModel LoadGripper(const std::string& preset_or_path) {
   in.seekg(0);
   std::string text(size_t(std::max<std::streamoff>(size, 0)), '\0');
   in.read(text.data(), std::streamsize(text.size()));
-  nlohmann::json doc;
-  try {
-    doc = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    long line = 1;
-    for (size_t i = 0; i < std::min(text.size(), size_t(e.byte)); ++i) line += text[i] == '\n';
-    throw InputError(Where(preset_or_path, line) + ": malformed JSON: " + e.what());
-  } catch (const nlohmann::json::exception& e) {  // e.g. a number beyond double's range
-    throw InputError(Where(preset_or_path) + ": malformed JSON: " + e.what());
-  }
-  return ParseGripperJson(doc, preset_or_path);
+  return ParseGripperJson(internal::ParseJsonStrict(preset_or_path, text), preset_or_path);
 }
 
 collision::ParallelJawGripper LoadParallelJawGripper(const std::string& preset_or_path) {

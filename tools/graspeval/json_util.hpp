@@ -18,19 +18,12 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "util/strict_json.hpp"
 
 namespace graspeval::cli::json {
 
 /// Files larger than this are rejected before reading (no absurd allocations).
 inline constexpr std::uintmax_t kMaxJsonFileBytes = 64u << 20;
-
-/// 1-based line of a 1-based byte position in `text` (nlohmann's parse_error::byte).
-inline long LineOfByte(const std::string& text, std::size_t byte) {
-  long line = 1;
-  const std::size_t end = std::min(byte > 0 ? byte - 1 : 0, text.size());
-  for (std::size_t i = 0; i < end; ++i) line += text[i] == '\n';
-  return line;
-}
 
 /// Reads a whole file; InputError naming it if it cannot be read or is too big.
 inline std::string ReadTextFile(const std::string& path) {
@@ -50,38 +43,10 @@ inline std::string ReadTextFile(const std::string& path) {
   return ss.str();
 }
 
-/// Parses `text` (from `file`) strictly: syntax errors carry the line, and a key
-/// repeated within one object is an error (nlohmann would keep the last silently).
+/// Parses `text` (from `file`) strictly: internal::ParseJsonStrict (syntax
+/// errors carry the line, a key repeated within one object is an error).
 inline nlohmann::json Parse(const std::string& file, const std::string& text) {
-  std::vector<std::set<std::string>> keys;  // one set per open object
-  auto callback = [&](int /*depth*/, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
-    using E = nlohmann::json::parse_event_t;
-    if (event == E::object_start) {
-      keys.emplace_back();
-    } else if (event == E::object_end) {
-      if (!keys.empty()) keys.pop_back();
-    } else if (event == E::key && !keys.empty()) {
-      const std::string key = parsed.get<std::string>();
-      if (!keys.back().insert(key).second) {
-        throw InputError(Where(file) + ": duplicate key '" + key + "'");
-      }
-    }
-    return true;
-  };
-  try {
-    return nlohmann::json::parse(text, callback);
-  } catch (const nlohmann::json::parse_error& e) {
-    std::string what = e.what();
-    // Drop nlohmann's "[json.exception.parse_error.N] parse error at line L, column C: " prefix.
-    const std::size_t colon = what.find(": ");
-    if (what.rfind("[json.exception", 0) == 0 && colon != std::string::npos) what = what.substr(colon + 2);
-    for (char& ch : what) {
-      if (ch == '\n' || ch == '\r') ch = ' ';
-    }
-    throw InputError(Where(file, LineOfByte(text, e.byte)) + ": malformed JSON: " + what);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(Where(file) + ": malformed JSON: " + e.what());
-  }
+  return internal::ParseJsonStrict(file, text);
 }
 
 /// Reads one JSON object field by field. Every key read (or declared with

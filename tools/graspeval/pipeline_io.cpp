@@ -1,6 +1,7 @@
 #include "pipeline_io.hpp"
 
 #include "perception/file_util.hpp"
+#include "util/strict_json.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -55,11 +56,6 @@ bool FileReadable(const std::string& path) {
 
 void RequireFile(const std::string& path) {
   if (!FileReadable(path)) throw InputError(path + ": cannot open file");
-}
-
-// Line of a byte offset in a text, 1-based.
-long LineOf(const std::string& text, size_t byte) {
-  return 1 + static_cast<long>(std::count(text.begin(), text.begin() + static_cast<long>(std::min(byte, text.size())), '\n'));
 }
 
 }  // namespace
@@ -145,14 +141,7 @@ std::vector<Eigen::Matrix4d> ReadGraspPoses(const std::string& path) {
   std::stringstream ss;
   ss << f.rdbuf();
   const std::string text = ss.str();
-  nlohmann::json doc;
-  try {
-    doc = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(Where(path, LineOf(text, e.byte > 0 ? e.byte - 1 : 0)) + ": malformed JSON");
-  } catch (const nlohmann::json::exception& e) {  // e.g. a number beyond double's range
-    throw InputError(Where(path) + ": malformed JSON: " + e.what());
-  }
+  const nlohmann::json doc = internal::ParseJsonStrict(path, text);
   if (!doc.is_object()) throw InputError(path + ": expected an object with \"grasps\"");
   for (const auto& [key, value] : doc.items()) {
     (void)value;

@@ -1,9 +1,9 @@
 // Readers and writers of point clouds, meshes and depth images.
 //
 // Every reader returns plain Eigen storage (graspeval::Cloud, graspeval::Mesh)
-// and throws std::invalid_argument on an unreadable, malformed, truncated or
-// unsupported file, with a message "FILE:LINE: what" (text formats) or
-// "FILE: field 'x': what" (headers, sidecars). Headers are validated against
+// and throws graspeval::IoError (a std::invalid_argument) on an unreadable,
+// malformed, truncated or unsupported file, with a message "FILE:LINE: what"
+// (text formats) or "FILE: field 'x': what" (headers, sidecars). Headers are validated against
 // the file size before anything is allocated, so a header claiming billions of
 // points is rejected, not allocated.
 //
@@ -17,6 +17,8 @@
 #include <string>
 
 #include <Eigen/Core>
+
+#include "graspeval/io_error.hpp"
 
 #include "graspeval/cloud.hpp"
 #include "graspeval/mesh.hpp"
@@ -63,11 +65,5 @@ void WritePcd(const Cloud& cloud, const std::string& path, PcdEncoding encoding 
 /// 0-255).
 void WritePly(const Cloud& cloud, const std::string& path,
               const Eigen::Matrix<std::uint8_t, 3, Eigen::Dynamic>* colors = nullptr);
-
-/// Decompresses LZF data (the codec of PCD binary_compressed) into exactly
-/// `output_size` bytes. Throws std::invalid_argument when the input is corrupt
-/// or does not decompress to exactly that size. Exposed for testing.
-void LzfDecompress(const std::uint8_t* input, std::size_t input_size, std::uint8_t* output,
-                   std::size_t output_size);
 
 }  // namespace graspeval::perception

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "graspeval/cloud.hpp"
+#include "graspeval/io_error.hpp"
 #include "graspeval/collision/gripper.hpp"
 #include "graspeval/pipeline/results.hpp"
 
@@ -58,8 +59,8 @@ struct HtmlReport {
 /// completed points (PreparedScene::observed), or null. `summary_json`: a JSON
 /// object shown on the page (the result's summary), or empty.
 /// Throws std::invalid_argument on mismatched sizes, malformed summary JSON or
-/// bad options, std::runtime_error when the file cannot be written or the
-/// library was built without three.js (GRASPEVAL_THREE_JS_DIR).
+/// bad options, IoError when the file cannot be written, std::runtime_error
+/// when the library was built without three.js (GRASPEVAL_THREE_JS_DIR).
 HtmlReport WriteGraspsHtml(const std::string& path, const Cloud& cloud,
                            const std::vector<std::uint8_t>* observed,
                            const std::vector<GraspResult>& grasps,

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "graspeval/cloud.hpp"
+#include "graspeval/io_error.hpp"
 #include "graspeval/collision/gripper.hpp"
 
 namespace graspeval::pipeline {
@@ -32,7 +33,7 @@ Eigen::Vector3i ScoreColor(double score);
 /// depth along +z; points whose `observed` flag is 0, the completed unseen
 /// surface, in blue) and every box as 12 triangles in its score colour. Writes
 /// to a temporary name beside `path` and renames it, so no partial file is
-/// left. Throws std::runtime_error when the file cannot be written, and
+/// left. Throws IoError when the file cannot be written, and
 /// std::invalid_argument when `observed` is given with another size than points.
 void WriteGraspsPly(const std::string& path, PointsView points, const std::vector<DrawnGrasp>& grasps,
                     const std::vector<std::uint8_t>* observed = nullptr);
@@ -67,7 +68,7 @@ struct RenderOptions {
 /// object (the drawn grippers on the object of the best-ranked one and the
 /// points within 15 cm of them; the whole cloud when none is drawn). A legend
 /// band at the bottom holds the colour bar with its score range and notes.
-/// Throws std::runtime_error when the file cannot be written,
+/// Throws IoError when the file cannot be written,
 /// std::invalid_argument on bad options or `observed` of another size.
 void WriteGraspsPng(const std::string& path, const Cloud& cloud,
                     const std::vector<DrawnGrasp>& grasps, const RenderOptions& options = {},
