@@ -38,7 +38,8 @@ void RadixSort(std::vector<std::uint64_t>* keys, std::vector<int>* values, std::
 
 }  // namespace
 
-PointGrid::PointGrid(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double cell_m) {
+PointGrid::PointGrid(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double cell_m, Lattice lattice)
+    : lattice_(lattice) {
   if (!(cell_m > 0) || !std::isfinite(cell_m)) throw std::invalid_argument("PointGrid: cell must be positive");
   std::vector<int> valid;
   valid.reserve(std::size_t(points.cols()));
@@ -50,16 +51,29 @@ PointGrid::PointGrid(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double ce
     lo = lo.cwiseMin(points.col(i));
     hi = hi.cwiseMax(points.col(i));
   }
-  if (valid.empty()) { cell_ = cell_m; origin_.setZero(); cell_start_.push_back(0); return; }
+  if (valid.empty()) { cell_ = cell_m; inv_cell_ = 1.0 / cell_; origin_.setZero(); cell_start_.push_back(0); return; }
   const double max_extent = (hi - lo).maxCoeff();
   cell_ = std::max(cell_m, max_extent / double(1 << 20));
-  origin_ = lo;
-  for (int a = 0; a < 3; ++a) dims_[a] = std::int64_t(std::floor((hi[a] - lo[a]) / cell_)) + 1;
+  inv_cell_ = 1.0 / cell_;
+  const bool world = lattice_ == Lattice::kWorld;
+  for (int a = 0; a < 3; ++a) {
+    if (world) {
+      base_[a] = std::floor(lo[a] * inv_cell_);
+      origin_[a] = base_[a] * cell_;
+      dims_[a] = std::int64_t(std::floor(hi[a] * inv_cell_) - base_[a]) + 1;
+    } else {
+      origin_[a] = lo[a];
+      dims_[a] = std::int64_t(std::floor((hi[a] - lo[a]) / cell_)) + 1;
+    }
+  }
   std::vector<std::uint64_t> keys(valid.size());
   for (std::size_t j = 0; j < valid.size(); ++j) {
     const Eigen::Vector3d p = points.col(valid[j]);
     std::int64_t c[3];
-    for (int a = 0; a < 3; ++a) c[a] = std::min<std::int64_t>(dims_[a] - 1, std::int64_t((p[a] - lo[a]) / cell_));
+    for (int a = 0; a < 3; ++a) {
+      const std::int64_t x = world ? std::int64_t(std::floor(p[a] * inv_cell_) - base_[a]) : std::int64_t((p[a] - lo[a]) / cell_);
+      c[a] = std::min<std::int64_t>(dims_[a] - 1, x);
+    }
     keys[j] = std::uint64_t(c[0] + dims_[0] * (c[1] + dims_[1] * c[2]));
   }
   RadixSort(&keys, &valid, std::uint64_t(dims_[0] * dims_[1] * dims_[2]));

@@ -1,34 +1,39 @@
-// Internal: a hashed uniform grid over 3-D points for exact k-nearest and
+// Internal: the spatial index of the libraries. A hashed uniform grid over 3-D
+// points (sorted by cell, open-addressed cell table) for exact k-nearest and
 // fixed-radius neighbour queries, processed cell by cell (the 27-cell
-// candidate block is gathered once per occupied cell, not once per query).
+// candidate block is gathered once per occupied cell, not once per query),
+// and for cell look-ups (the object clusters, the nearest object point).
+// Points that fail UsablePoint are left out.
 #pragma once
 
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "util/usable_point.hpp"
+
 namespace graspeval::perception::internal {
 
-/// Coordinates beyond this many metres are treated like non-finite ones by the
-/// grid and the normal estimation: no sensor or model produces them (a corrupt
-/// file does), and squared distances between such points would overflow the
-/// grid's single-precision arithmetic.
-inline constexpr double kMaxCoordinateM = 1e9;
-
-/// Finite and within kMaxCoordinateM on every axis.
-inline bool UsablePoint(const Eigen::Vector3d& p) {
-  return std::abs(p.x()) <= kMaxCoordinateM && std::abs(p.y()) <= kMaxCoordinateM &&
-         std::abs(p.z()) <= kMaxCoordinateM;
-}
+using ::graspeval::internal::kMaxCoordinateM;
+using ::graspeval::internal::UsablePoint;
 
 class PointGrid {
  public:
-  /// Indexes the finite columns of `points`. `cell_m` > 0 is the cell edge;
+  /// Where cell boundaries lie. kBoundingBox: at the indexed points' minimum
+  /// corner plus multiples of the cell edge (the neighbour queries' layout).
+  /// kWorld: at multiples of the cell edge in the points' own frame, so that
+  /// the cells of a point set do not move with its extent (the clusters).
+  enum class Lattice { kBoundingBox, kWorld };
+
+  /// Indexes the usable columns of `points`. `cell_m` > 0 is the cell edge;
   /// it is enlarged when the bounding box would need more than 2^21 cells a side.
-  PointGrid(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double cell_m);
+  /// The neighbour queries (ForEachKnn, ForEachRadius, Knn) need kBoundingBox.
+  PointGrid(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double cell_m,
+            Lattice lattice = Lattice::kBoundingBox);
 
   /// A cell edge suited to k-nearest queries on surface-like data (about 2 k
   /// points a cell, point-weighted), found from the bounding box and up to two
@@ -56,17 +61,63 @@ class PointGrid {
   /// Mean, over the indexed points, of the number of points in their cell.
   double PointWeightedOccupancy() const;
 
+  // ---- Cell look-ups (either lattice). Cell coordinates count cells from the
+  // grid's first one; points outside the indexed box get coordinates outside
+  // [0, dims) and empty cells.
+
+  /// The cell coordinates of a position (int64: any finite position).
+  Eigen::Matrix<std::int64_t, 3, 1> CellOf(const Eigen::Vector3d& p) const {
+    Eigen::Matrix<std::int64_t, 3, 1> c;
+    for (int a = 0; a < 3; ++a) {
+      const double x = lattice_ == Lattice::kWorld ? std::floor(p[a] * inv_cell_) - base_[a]
+                                                   : std::floor((p[a] - origin_[a]) / cell_);
+      c[a] = x < -1e15 ? std::int64_t(-1e15) : x > 1e15 ? std::int64_t(1e15) : std::int64_t(x);
+    }
+    return c;
+  }
+  /// The indexed points of a cell: [begin, end) into ids(); empty when none.
+  std::pair<int, int> Range(std::int64_t ix, std::int64_t iy, std::int64_t iz) const {
+    const std::int64_t c = Lookup(ix, iy, iz);
+    return c < 0 ? std::make_pair(0, 0) : CellRange(c);
+  }
+  /// Calls f(input index) for every indexed point in the 27 cells around `c`.
+  template <typename F>
+  void ForEachNear(const Eigen::Matrix<std::int64_t, 3, 1>& c, F&& f) const {
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto [b, e] = Range(c.x() + dx, c.y() + dy, c.z() + dz);
+          for (int k = b; k < e; ++k) f(ids_[std::size_t(k)]);
+        }
+  }
+  /// Occupied cell `c` (0 <= c < num_cells(), in ascending linear key: z, then
+  /// y, then x slowest to fastest): its coordinates and its points.
+  Eigen::Matrix<std::int64_t, 3, 1> CellCoords(std::int64_t c) const {
+    const std::int64_t key = std::int64_t(cell_keys_[std::size_t(c)]);
+    return {key % dims_[0], (key / dims_[0]) % dims_[1], key / (dims_[0] * dims_[1])};
+  }
+  std::pair<int, int> CellRange(std::int64_t c) const {
+    return {cell_start_[std::size_t(c)], cell_start_[std::size_t(c) + 1]};
+  }
+  /// Input index of each indexed point, sorted by cell (ascending input index
+  /// within a cell).
+  const std::vector<int>& ids() const { return ids_; }
+  /// Cell index (into CellCoords / CellRange) of cell coordinates, or -1.
+  std::int64_t Lookup(std::int64_t ix, std::int64_t iy, std::int64_t iz) const;
+
   double cell() const { return cell_; }
   Eigen::Index num_indexed() const { return Eigen::Index(ids_.size()); }
   Eigen::Index num_cells() const { return Eigen::Index(cell_keys_.size()); }
 
  private:
-  std::int64_t Lookup(std::int64_t ix, std::int64_t iy, std::int64_t iz) const;  // cell index or -1
   void Gather(std::int64_t ix, std::int64_t iy, std::int64_t iz, int r, std::vector<int>* sorted_ids) const;
   void ExactKnn(const Eigen::Vector3f& q, int k, int start_ring, std::vector<std::pair<float, int>>* out) const;
 
   double cell_ = 0;
-  Eigen::Vector3d origin_;
+  double inv_cell_ = 0;   // kWorld: 1 / cell_
+  Lattice lattice_ = Lattice::kBoundingBox;
+  double base_[3] = {0, 0, 0};  // kWorld: the first cell's coordinates, floor(min / cell)
+  Eigen::Vector3d origin_;  // the first cell's minimum corner
   std::int64_t dims_[3] = {1, 1, 1};
   std::vector<float> x_, y_, z_;          // indexed points, sorted by cell
   std::vector<int> ids_;                  // input index of each sorted point

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cstdint>
-#include <unordered_map>
 
 namespace graspeval::pipeline::internal {
 
@@ -19,54 +18,53 @@ ObjectClusters ClusterObjects(PointsView points, const std::optional<SupportPlan
     out.input_index.push_back(static_cast<int>(i));
   }
   object.conservativeResize(3, static_cast<Eigen::Index>(out.input_index.size()));
-  auto grid = std::make_shared<PointGrid>(object, tolerance_m);
-  // Connected components of occupied cells (26-neighbourhood).
-  std::vector<std::uint64_t> keys;
-  keys.reserve(grid->cells().size());
-  for (const auto& kv : grid->cells()) keys.push_back(kv.first);
-  std::sort(keys.begin(), keys.end());  // deterministic labels
-  std::unordered_map<std::uint64_t, int> cell_id;
-  cell_id.reserve(keys.size());
-  for (size_t i = 0; i < keys.size(); ++i) cell_id.emplace(keys[i], static_cast<int>(i));
-  auto key_cell = [](std::uint64_t key) {
-    constexpr std::int64_t kOff = 1 << 20;
-    constexpr std::uint64_t kMask = (1ull << 21) - 1;
-    return Eigen::Vector3i(static_cast<int>(static_cast<std::int64_t>((key >> 42) & kMask) - kOff),
-                           static_cast<int>(static_cast<std::int64_t>((key >> 21) & kMask) - kOff),
-                           static_cast<int>(static_cast<std::int64_t>(key & kMask) - kOff));
-  };
-  std::vector<int> cell_label(keys.size(), -1);
+  auto grid = std::make_shared<const PointGrid>(object, tolerance_m, PointGrid::Lattice::kWorld);
+  // Connected components of occupied cells (26-neighbourhood), labelled in the
+  // order of the cells' coordinates (x, then y, then z): deterministic labels
+  // that do not depend on the grid's own cell order.
+  using Coords = Eigen::Matrix<std::int64_t, 3, 1>;
+  const std::int64_t num_cells = grid->num_cells();
+  std::vector<Coords> coords(static_cast<size_t>(num_cells));
+  for (std::int64_t c = 0; c < num_cells; ++c) coords[static_cast<size_t>(c)] = grid->CellCoords(c);
+  std::vector<std::int64_t> order(static_cast<size_t>(num_cells));
+  for (std::int64_t c = 0; c < num_cells; ++c) order[static_cast<size_t>(c)] = c;
+  std::sort(order.begin(), order.end(), [&](std::int64_t a, std::int64_t b) {
+    const Coords& ca = coords[static_cast<size_t>(a)];
+    const Coords& cb = coords[static_cast<size_t>(b)];
+    return std::lexicographical_compare(ca.data(), ca.data() + 3, cb.data(), cb.data() + 3);
+  });
+  std::vector<int> cell_label(static_cast<size_t>(num_cells), -1);
   int num_labels = 0;
-  std::vector<int> stack;
-  for (size_t i = 0; i < keys.size(); ++i) {
-    if (cell_label[i] >= 0) continue;
+  std::vector<std::int64_t> stack;
+  for (const std::int64_t start : order) {
+    if (cell_label[static_cast<size_t>(start)] >= 0) continue;
     const int label = num_labels++;
-    cell_label[i] = label;
-    stack.assign(1, static_cast<int>(i));
+    cell_label[static_cast<size_t>(start)] = label;
+    stack.assign(1, start);
     while (!stack.empty()) {
-      const int c = stack.back();
+      const Coords cell = coords[static_cast<size_t>(stack.back())];
       stack.pop_back();
-      const Eigen::Vector3i cell = key_cell(keys[static_cast<size_t>(c)]);
       for (int dx = -1; dx <= 1; ++dx)
         for (int dy = -1; dy <= 1; ++dy)
           for (int dz = -1; dz <= 1; ++dz) {
-            const auto it = cell_id.find(PointGrid::Key(cell + Eigen::Vector3i(dx, dy, dz)));
-            if (it == cell_id.end() || cell_label[static_cast<size_t>(it->second)] >= 0) continue;
-            cell_label[static_cast<size_t>(it->second)] = label;
-            stack.push_back(it->second);
+            const std::int64_t n = grid->Lookup(cell.x() + dx, cell.y() + dy, cell.z() + dz);
+            if (n < 0 || cell_label[static_cast<size_t>(n)] >= 0) continue;
+            cell_label[static_cast<size_t>(n)] = label;
+            stack.push_back(n);
           }
     }
   }
   std::vector<Eigen::Vector3d> sums(static_cast<size_t>(num_labels), Eigen::Vector3d::Zero());
   out.counts.assign(static_cast<size_t>(num_labels), 0);
   out.cluster_of_point.assign(static_cast<size_t>(object.cols()), -1);
-  for (size_t i = 0; i < keys.size(); ++i) {
-    const auto [b, e] = grid->RangeOfKey(keys[i]);
+  for (const std::int64_t c : order) {
+    const int label = cell_label[static_cast<size_t>(c)];
+    const auto [b, e] = grid->CellRange(c);
     for (int s = b; s < e; ++s) {
-      const int j = grid->indices()[static_cast<size_t>(s)];
-      out.cluster_of_point[static_cast<size_t>(j)] = cell_label[i];
-      sums[static_cast<size_t>(cell_label[i])] += object.col(j);
-      ++out.counts[static_cast<size_t>(cell_label[i])];
+      const int j = grid->ids()[static_cast<size_t>(s)];
+      out.cluster_of_point[static_cast<size_t>(j)] = label;
+      sums[static_cast<size_t>(label)] += object.col(j);
+      ++out.counts[static_cast<size_t>(label)];
     }
   }
   out.centroids.resize(static_cast<size_t>(num_labels));

@@ -12,9 +12,12 @@
 #include <vector>
 
 #include "graspeval/support_plane.hpp"
-#include "pipeline/point_grid.hpp"
+#include "graspeval/cloud.hpp"
+#include "perception/grid.hpp"
 
 namespace graspeval::pipeline::internal {
+
+using ::graspeval::perception::internal::PointGrid;
 
 struct ObjectClusters {
   Eigen::Matrix3Xd
@@ -25,7 +28,7 @@ struct ObjectClusters {
       cluster_of_input;     ///< per input column: its cluster label, -1 (table, not finite)
   std::vector<int> counts;  ///< per cluster: number of points
   std::vector<Eigen::Vector3d> centroids;  ///< per cluster
-  std::shared_ptr<const PointGrid> grid;   ///< the object points, cell = tolerance_m
+  std::shared_ptr<const PointGrid> grid;   ///< the object points, cell = tolerance_m, world lattice
   int num_clusters() const { return static_cast<int>(counts.size()); }
 };
 

@@ -17,7 +17,6 @@
 #include "graspeval/mechanics/grasp_matrix.hpp"
 #include "graspeval/mechanics/metrics.hpp"
 #include "pipeline/clusters.hpp"
-#include "pipeline/point_grid.hpp"
 #include "pipeline/pose.hpp"
 
 namespace graspeval::pipeline {
@@ -223,7 +222,7 @@ int Evaluator::NearestObjectPoint(const Eigen::Vector3d& p_B) const {
   if (!p_B.allFinite() || object_points_.cols() == 0) return -1;
   int best = -1;
   double best_d2 = std::numeric_limits<double>::infinity();
-  grid_->ForEachNear(grid_->Cell(p_B), [&](int j) {
+  grid_->ForEachNear(grid_->CellOf(p_B), [&](int j) {
     const double d2 = (object_points_.col(j) - p_B).squaredNorm();
     if (d2 < best_d2 || (d2 == best_d2 && j < best)) {
       best_d2 = d2;

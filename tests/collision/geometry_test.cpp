@@ -61,6 +61,24 @@ TEST(CollisionGeometry, CloudBoxContactsWithinResolution) {
   }
 }
 
+// Coordinates no sensor produces (a corrupt file: 1e300 m) are left out like
+// NaN ones, by the same rule as every other index: the scene is the rest, and
+// building it ends (the grid's extent would otherwise be infinite).
+TEST(CollisionGeometry, UnusableCoordinatesAreLeftOutOfTheCloudScene) {
+  Cloud cloud = BoxCloud(ObjectHalf(0.02), 0.002, Eigen::Isometry3d::Identity());
+  const Eigen::Index n = cloud.points.cols();
+  Cloud corrupt = cloud;
+  corrupt.points.conservativeResize(3, n + 2);
+  corrupt.points.col(n) = Eigen::Vector3d(1e300, -1.7e308, 0.0);
+  corrupt.points.col(n + 1) = Eigen::Vector3d(-1.7e308, 1e300, 2e9);
+  const Scene scene = Scene::FromCloud(corrupt);
+  EXPECT_EQ(scene.num_object_points(), n);
+  EXPECT_EQ(scene.grid_cell_m(), Scene::FromCloud(cloud).grid_cell_m());
+  Cloud none;
+  none.points = corrupt.points.rightCols(2);
+  EXPECT_THROW(Scene::FromCloud(none), std::invalid_argument);
+}
+
 TEST(CollisionGeometry, CylinderContactsMeshExactCloudWithinResolution) {
   // Cylinder axis along x of {G}, radius 0.03, a vertex line at +-y.
   const double r = 0.03;

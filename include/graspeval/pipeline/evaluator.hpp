@@ -54,11 +54,12 @@
 #include "graspeval/pipeline/results.hpp"
 #include "graspeval/pipeline/sampling.hpp"
 
+namespace graspeval::perception::internal {
+class PointGrid;
+}  // namespace graspeval::perception::internal
+
 namespace graspeval::pipeline {
 
-namespace internal {
-class PointGrid;
-}  // namespace internal
 
 /// Standard gravity, m/s^2.
 inline constexpr double kStandardGravity = 9.81;
@@ -322,7 +323,7 @@ class Evaluator {
   int num_large_clusters_ = 0;
   std::vector<Eigen::Vector3d> cluster_centroids_;
   Eigen::Vector3d object_centroid_ = Eigen::Vector3d::Zero();
-  std::shared_ptr<const internal::PointGrid> grid_;   // the object points
+  std::shared_ptr<const perception::internal::PointGrid> grid_;   // the object points
   // The sampler's index for the default line radius, excluding the plane band
   // (the scene's plane band) when there is a plane; Rank() builds a temporary
   // one when its sampling options need another index.
