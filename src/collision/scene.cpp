@@ -1,6 +1,7 @@
 #include "graspeval/collision/scene.hpp"
 
 #include "collision/scene_data.hpp"
+#include "util/usable_point.hpp"
 
 #include <octomap/OcTree.h>
 
@@ -219,7 +220,7 @@ Scene Scene::FromCloud(const Cloud& cloud, const SceneOptions& options) {
   long finite = 0;
   for (Eigen::Index i = 0; i < cloud.points.cols(); ++i) {
     const Eigen::Vector3d p = cloud.points.col(i);
-    if (!p.allFinite()) continue;
+    if (!internal::UsablePoint(p)) continue;  // NaN, or beyond any sensor's range
     ++finite;
     if (options.support_plane &&
         options.support_plane->Height(p) <= options.plane_inlier_distance_m) {
@@ -234,7 +235,7 @@ Scene Scene::FromCloud(const Cloud& cloud, const SceneOptions& options) {
       nrm.push_back(n);
     }
   }
-  if (finite == 0) Fail("cloud has no finite point");
+  if (finite == 0) Fail("cloud has no usable point (finite, within 1e9 m)");
   BuildGrid(pts, nrm, options, data->grid);
   if (options.build_octree && !pts.empty()) {
     auto tree = std::make_shared<octomap::OcTree>(options.octree_resolution_m);

@@ -71,11 +71,16 @@ TEST(CollisionGeometry, UnusableCoordinatesAreLeftOutOfTheCloudScene) {
   corrupt.points.conservativeResize(3, n + 2);
   corrupt.points.col(n) = Eigen::Vector3d(1e300, -1.7e308, 0.0);
   corrupt.points.col(n + 1) = Eigen::Vector3d(-1.7e308, 1e300, 2e9);
+  if (corrupt.normals.cols() > 0) {
+    corrupt.normals.conservativeResize(3, n + 2);
+    corrupt.normals.rightCols(2).setZero();
+  }
   const Scene scene = Scene::FromCloud(corrupt);
   EXPECT_EQ(scene.num_object_points(), n);
   EXPECT_EQ(scene.grid_cell_m(), Scene::FromCloud(cloud).grid_cell_m());
   Cloud none;
   none.points = corrupt.points.rightCols(2);
+  if (corrupt.normals.cols() > 0) none.normals = corrupt.normals.rightCols(2);
   EXPECT_THROW(Scene::FromCloud(none), std::invalid_argument);
 }
 

@@ -49,11 +49,12 @@ class SceneData;  // internal
 
 class Scene {
  public:
-  /// A scene from a cloud in {B}. NaN points (and points whose normal is NaN
-  /// when normals are given) are kept for collisions; normals, when present,
-  /// are the perception stage's OUTWARD normals. Throws std::invalid_argument on
-  /// bad options (naming the field), mismatched normals, or a cloud without
-  /// any finite point.
+  /// A scene from a cloud in {B}. Points that are not finite or lie beyond
+  /// 1e9 m on an axis (no sensor's reading: the rule of every spatial index)
+  /// are left out; points whose normal is NaN are kept for collisions.
+  /// Normals, when present, are the perception stage's OUTWARD normals.
+  /// Throws std::invalid_argument on bad options (naming the field),
+  /// mismatched normals, or a cloud without any usable point.
   static Scene FromCloud(const Cloud& cloud, const SceneOptions& options = {});
 
   /// A scene from a closed or open triangle mesh in {B} (triangles counter-
@@ -76,7 +77,7 @@ class Scene {
   const std::optional<SupportPlane>& support_plane() const;
   /// The plane band the scene was built with (SceneOptions::plane_inlier_distance_m).
   double plane_inlier_distance_m() const;
-  long num_object_points() const;         ///< cloud scenes: finite points not on the plane
+  long num_object_points() const;         ///< cloud scenes: usable points not on the plane
   long num_octree_leaves() const;         ///< 0 without an octree
   double grid_cell_m() const;             ///< the cell edge actually used
 
