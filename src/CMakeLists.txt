@@ -20,6 +20,17 @@ function(graspeval_add_library name)
   set(GRASPEVAL_EXPORTED_TARGETS ${GRASPEVAL_EXPORTED_TARGETS} ${tgt} CACHE INTERNAL "")
 endfunction()
 
+# The point index (src/util/point_grid.cpp), compiled once and built into
+# every library that searches points (internal: no installed header).
+add_library(graspeval_index OBJECT util/point_grid.cpp)
+set_target_properties(graspeval_index PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(graspeval_index PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/include)
+target_compile_features(graspeval_index PRIVATE cxx_std_17)
+target_link_libraries(graspeval_index PRIVATE Eigen3::Eigen $<BUILD_INTERFACE:graspeval_warnings>)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(graspeval_index PRIVATE OpenMP::OpenMP_CXX)
+endif()
+
 add_subdirectory(socp)        # graspeval::socp        Eigen + SuiteSparse only
 add_subdirectory(mechanics)   # graspeval::core        mechanics (contacts, grasp matrix, metrics)
 add_subdirectory(perception)  # graspeval::perception  readers, preprocessing, normals (PCL, OpenCV)

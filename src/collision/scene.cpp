@@ -1,6 +1,7 @@
 #include "graspeval/collision/scene.hpp"
 
 #include "collision/scene_data.hpp"
+#include "util/point_grid.hpp"
 #include "util/usable_point.hpp"
 
 #include <octomap/OcTree.h>
@@ -53,29 +54,28 @@ void BuildGrid(const std::vector<Eigen::Vector3d>& pts, const std::vector<Eigen:
     if (d.prod() <= double(o.max_grid_cells) && d.maxCoeff() < 1e6) break;
     cell *= 1.25;
   }
-  g.cell = cell;
+  // The shared point index sorts the points by cell (bounding-box lattice, the
+  // same cells as g's); g adds the dense per-cell table its box queries walk.
+  const Eigen::Map<const Eigen::Matrix3Xd> P(pts.empty() ? nullptr : pts.front().data(), 3, Eigen::Index(pts.size()));
+  using ::graspeval::internal::PointGrid;
+  const PointGrid index(P, cell, PointGrid::Lattice::kBoundingBox, PointGrid::Use::kCells);
+  g.cell = index.cell();
   g.origin = lo;
-  for (int a = 0; a < 3; ++a) g.dims[a] = int(std::floor(span[a] / cell)) + 1;
+  const Eigen::Matrix<std::int64_t, 3, 1> dims = index.dims();
+  for (int a = 0; a < 3; ++a) g.dims[a] = int(dims[a]);
   const long n_cells = long(g.dims.x()) * g.dims.y() * g.dims.z();
-  std::vector<long> cell_of(pts.size());
-  std::vector<std::uint32_t> count(n_cells + 1, 0);
-  for (size_t i = 0; i < pts.size(); ++i) {
-    Eigen::Vector3i c;
-    for (int a = 0; a < 3; ++a) {
-      c[a] = std::clamp(int(std::floor((pts[i][a] - lo[a]) / cell)), 0, g.dims[a] - 1);
-    }
-    cell_of[i] = g.CellIndex(c.x(), c.y(), c.z());
-    ++count[cell_of[i] + 1];
+  g.cell_start.assign(size_t(n_cells) + 1, 0);
+  for (std::int64_t c = 0; c < index.num_cells(); ++c) {
+    const auto [b, e] = index.CellRange(c);
+    g.cell_start[size_t(index.CellKey(c)) + 1] = std::uint32_t(e - b);
   }
-  std::partial_sum(count.begin(), count.end(), count.begin());
-  g.cell_start = count;
-  g.points.resize(pts.size());
-  if (!nrm.empty()) g.normals.resize(pts.size());
-  std::vector<std::uint32_t> fill(count.begin(), count.end() - 1);
-  for (size_t i = 0; i < pts.size(); ++i) {
-    const std::uint32_t at = fill[cell_of[i]]++;
-    g.points[at] = pts[i];
-    if (!nrm.empty()) g.normals[at] = nrm[i];
+  std::partial_sum(g.cell_start.begin(), g.cell_start.end(), g.cell_start.begin());
+  const std::vector<int>& ids = index.ids();
+  g.points.resize(ids.size());
+  if (!nrm.empty()) g.normals.resize(ids.size());
+  for (size_t j = 0; j < ids.size(); ++j) {
+    g.points[j] = pts[size_t(ids[j])];
+    if (!nrm.empty()) g.normals[j] = nrm[size_t(ids[j])];
   }
 }
 
@@ -217,6 +217,7 @@ Scene Scene::FromCloud(const Cloud& cloud, const SceneOptions& options) {
   data->has_normals = with_normals;
   std::vector<Eigen::Vector3d> pts, nrm;
   pts.reserve(cloud.points.cols());
+  if (with_normals) nrm.reserve(cloud.points.cols());
   long finite = 0;
   for (Eigen::Index i = 0; i < cloud.points.cols(); ++i) {
     const Eigen::Vector3d p = cloud.points.col(i);

@@ -19,8 +19,10 @@
 
 namespace graspeval::collision {
 
-/// Dense uniform grid over the bounding box of the object points; points are
-/// stored sorted by cell (CSR), so a cell's points are contiguous.
+/// The object points in the cells of the shared point index
+/// (util/point_grid.hpp, bounding-box lattice), with a dense per-cell table
+/// over the bounding box for the box queries: points are stored sorted by cell
+/// (CSR), so a cell's points are contiguous.
 struct PointGrid {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  ///< min corner
   double cell = 0.02;

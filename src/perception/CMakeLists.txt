@@ -3,7 +3,7 @@ graspeval_add_library(perception
     completion.cpp
     depth.cpp
     file_util.cpp
-    grid.cpp
+    $<TARGET_OBJECTS:graspeval_index>
     image_io.cpp
     normals.cpp
     npy_io.cpp

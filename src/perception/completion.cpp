@@ -26,7 +26,7 @@
 #include <pcl/sample_consensus/sac_model_plane.h>
 #include <pcl/sample_consensus/sac_model_sphere.h>
 
-#include "perception/grid.hpp"  // UsablePoint
+#include "util/usable_point.hpp"
 
 namespace graspeval::perception {
 
@@ -199,7 +199,7 @@ Cluster MakeCluster(PointsView points, NormalsView normals, const Vec3& viewpoin
   use.reserve(std::size_t(points.cols()));
   for (Eigen::Index i = 0; i < points.cols(); ++i) {
     const double len = normals.col(i).norm();
-    if (internal::UsablePoint(points.col(i)) && std::isfinite(len) && len > 1e-9)
+    if (::graspeval::internal::UsablePoint(points.col(i)) && std::isfinite(len) && len > 1e-9)
       use.push_back(int(i));
   }
   c.p.resize(3, Eigen::Index(use.size()));

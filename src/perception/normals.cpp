@@ -14,7 +14,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
-#include "perception/grid.hpp"
+#include "util/point_grid.hpp"
 #include "perception/threads.hpp"
 
 namespace graspeval::perception {
@@ -108,7 +108,7 @@ Bounds FiniteBounds(const Eigen::Ref<const Eigen::Matrix3Xd>& points) {
   b.lo.setConstant(std::numeric_limits<double>::infinity());
   b.hi = -b.lo;
   for (Eigen::Index i = 0; i < points.cols(); ++i) {
-    if (!internal::UsablePoint(points.col(i))) continue;
+    if (!::graspeval::internal::UsablePoint(points.col(i))) continue;
     b.lo = b.lo.cwiseMin(points.col(i));
     b.hi = b.hi.cwiseMax(points.col(i));
     b.any = true;
@@ -226,7 +226,7 @@ class OrganizedKernel {
     n_out[0] = n_out[1] = n_out[2] = curv_out = kNaN;
     if (skip_ && skip_[i]) return 0;
     const Eigen::Vector3d p(p_[3 * i], p_[3 * i + 1], p_[3 * i + 2]);
-    if (!internal::UsablePoint(p)) return 0;
+    if (!::graspeval::internal::UsablePoint(p)) return 0;
     const Eigen::Vector3d pr = p - ref_;
     const double depth = std::abs(p.z()) > 0 ? std::abs(p.z()) : p.norm();
     const double tol = ratio_ * depth;
@@ -308,7 +308,7 @@ void OrganizedNormals(const Cloud& cloud, const NormalOptions& o,
   const int h = cloud.height;
   Eigen::Vector3d ref = Eigen::Vector3d::Zero();
   for (Eigen::Index i = 0; i < cloud.size(); ++i)
-    if (internal::UsablePoint(cloud.points.col(i))) {
+    if (::graspeval::internal::UsablePoint(cloud.points.col(i))) {
       ref = cloud.points.col(i);
       break;
     }
@@ -339,7 +339,7 @@ std::vector<char> EdgeNearMask(const Cloud& cloud, int r, double ratio) {
   const Eigen::Matrix3Xd& P = cloud.points;
   auto depth = [&](int u, int v) {
     const Eigen::Vector3d p = P.col(Eigen::Index(v) * w + u);
-    return internal::UsablePoint(p) ? Depth(p) : kNaN;
+    return ::graspeval::internal::UsablePoint(p) ? Depth(p) : kNaN;
   };
   // Summed-area table of the jump flags, (w + 1) x (h + 1).
   std::vector<int> sat(std::size_t(w + 1) * std::size_t(h + 1), 0);
@@ -385,7 +385,7 @@ double EstimateFocalPx(const Cloud& cloud) {
     for (int u = 0; u + 1 < w; ++u) {
       const Eigen::Vector3d a = cloud.points.col(Eigen::Index(v) * w + u),
                             b = cloud.points.col(Eigen::Index(v) * w + u + 1);
-      if (!internal::UsablePoint(a) || !internal::UsablePoint(b) || !(a.z() > 0) || !(b.z() > 0))
+      if (!::graspeval::internal::UsablePoint(a) || !::graspeval::internal::UsablePoint(b) || !(a.z() > 0) || !(b.z() > 0))
         continue;
       const double dx = std::abs(b.x() / b.z() - a.x() / a.z());
       if (dx > 0) f.push_back(1.0 / dx);
@@ -416,7 +416,7 @@ Eigen::Index OrganizedEdgeNormals(const Cloud& cloud, const NormalOptions& o,
       const Eigen::Index i = Eigen::Index(v) * w + u;
       if (!std::isnan(res->normals(0, i))) continue;
       const Eigen::Vector3d p = cloud.points.col(i);
-      if (!internal::UsablePoint(p)) continue;
+      if (!::graspeval::internal::UsablePoint(p)) continue;
       const double depth = Depth(p);
       // Without a pinhole estimate (not a camera-frame cloud), the depth tolerance.
       const double radius = focal > 0 ? 2.0 * r * depth / focal : o.max_depth_change_ratio * depth;
@@ -426,7 +426,7 @@ Eigen::Index OrganizedEdgeNormals(const Cloud& cloud, const NormalOptions& o,
         for (int x = std::max(0, u - r); x <= std::min(w - 1, u + r); ++x) {
           const Eigen::Index j = Eigen::Index(y) * w + x;
           const Eigen::Vector3d q = cloud.points.col(j);
-          if (internal::UsablePoint(q) && (q - p).squaredNorm() <= r2) ids.push_back(int(j));
+          if (::graspeval::internal::UsablePoint(q) && (q - p).squaredNorm() <= r2) ids.push_back(int(j));
         }
       if (int(ids.size()) < min_count) continue;
       PcaNormal(cloud.points, i, ids.data(), int(ids.size()), &res->normals, &res->curvature);
@@ -464,7 +464,7 @@ NormalOrientation OrientNormals(const PointsView& points, Eigen::Matrix3Xd* norm
     throw std::invalid_argument("OrientNormals: normals and points differ in size");
   const Eigen::Index n = points.cols();
   auto valid = [&](Eigen::Index i) {
-    return internal::UsablePoint(points.col(i)) && normals->col(i).allFinite();
+    return ::graspeval::internal::UsablePoint(points.col(i)) && normals->col(i).allFinite();
   };
   if (mode == NormalOrientation::kNone) return mode;
   if (mode == NormalOrientation::kAuto) {
@@ -492,7 +492,7 @@ NormalOrientation OrientNormals(const PointsView& points, Eigen::Matrix3Xd* norm
   if (num_valid == 0) return mode;
   centroid /= double(num_valid);
   const int k = std::max(2, graph_k) + 1;
-  const internal::PointGrid grid(pts, internal::PointGrid::SuggestKnnCell(pts, k));
+  const ::graspeval::internal::PointGrid grid(pts, ::graspeval::internal::PointGrid::SuggestKnnCell(pts, k));
   std::vector<std::vector<int>> adj(static_cast<std::size_t>(n));
   std::vector<std::vector<int>> knn(static_cast<std::size_t>(n));
   grid.ForEachKnn(k, 1, [&](Eigen::Index q, const int* ids, const float*, int count, int) {
@@ -623,8 +623,8 @@ NormalResult EstimateNormals(const Cloud& cloud, const NormalOptions& options) {
     const int k =
         knn && options.scale_selection ? options.scale_selection_factor * options.k : options.k;
     const double cell =
-        knn ? internal::PointGrid::SuggestKnnCell(cloud.points, k) : options.radius_m;
-    const internal::PointGrid grid(cloud.points, cell);
+        knn ? ::graspeval::internal::PointGrid::SuggestKnnCell(cloud.points, k) : options.radius_m;
+    const ::graspeval::internal::PointGrid grid(cloud.points, cell);
     std::vector<ScaleScratch> scratch(std::size_t(std::max(1, threads)));
     const auto visit = [&](Eigen::Index q, const int* ids, const float* d2, int count, int thread) {
       if (knn && options.scale_selection)

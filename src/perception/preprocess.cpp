@@ -12,7 +12,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
-#include "perception/grid.hpp"
+#include "util/point_grid.hpp"
 
 namespace graspeval::perception {
 
@@ -124,7 +124,7 @@ Cloud RemoveStatisticalOutliers(const Cloud& cloud, const OutlierOptions& o) {
   if (!(o.std_ratio >= 0)) throw std::invalid_argument("RemoveStatisticalOutliers: field 'std_ratio' must be >= 0");
   const Eigen::Index n = cloud.size();
   std::vector<double> mean_dist(std::size_t(n), kNaN);
-  const internal::PointGrid grid(cloud.points, internal::PointGrid::SuggestKnnCell(cloud.points, o.k + 1));
+  const ::graspeval::internal::PointGrid grid(cloud.points, ::graspeval::internal::PointGrid::SuggestKnnCell(cloud.points, o.k + 1));
   grid.ForEachKnn(o.k + 1, 0, [&](Eigen::Index q, const int*, const float* d2, int count, int) {
     double s = 0;
     for (int j = 0; j < count; ++j) s += std::sqrt(double(d2[j]));  // the point itself adds 0
@@ -234,7 +234,7 @@ std::vector<std::vector<Eigen::Index>> EuclideanClusters(const Cloud& cloud, con
     while (parent[std::size_t(x)] != x) { parent[std::size_t(x)] = parent[std::size_t(parent[std::size_t(x)])]; x = parent[std::size_t(x)]; }
     return x;
   };
-  const internal::PointGrid grid(cloud.points, o.tolerance_m);
+  const ::graspeval::internal::PointGrid grid(cloud.points, o.tolerance_m);
   grid.ForEachRadius(o.tolerance_m, 1, [&](Eigen::Index q, const int* ids, const float*, int count, int) {
     for (int j = 0; j < count; ++j) {
       const int a = find(int(q)), b = find(ids[j]);

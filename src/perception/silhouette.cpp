@@ -8,7 +8,7 @@
 
 #include <Eigen/Geometry>
 
-#include "perception/grid.hpp"
+#include "util/point_grid.hpp"
 #include "perception/threads.hpp"
 
 namespace graspeval::perception {
@@ -24,7 +24,7 @@ std::vector<Eigen::Index> OrganizedRim(const Cloud& cloud, const Eigen::Vector3d
   const Eigen::Matrix3Xd& P = cloud.points;
   std::vector<double> range(static_cast<size_t>(P.cols()), std::nan(""));
   for (Eigen::Index i = 0; i < P.cols(); ++i)
-    if (internal::UsablePoint(P.col(i)))
+    if (::graspeval::internal::UsablePoint(P.col(i)))
       range[static_cast<size_t>(i)] = (P.col(i) - viewpoint).norm();
   static const int kDu[8] = {1, -1, 0, 0, 1, 1, -1, -1}, kDv[8] = {0, 0, 1, -1, 1, -1, 1, -1};
   std::vector<Eigen::Index> rim;
@@ -62,9 +62,9 @@ void UnorganizedRim(const Cloud& cloud, const Eigen::Vector3d& viewpoint,
   const Eigen::Matrix3Xd& P = cloud.points;
   const Eigen::Index n = P.cols();
   const int kq = o.k + 1;  // the point itself comes back first
-  // The grid indexes usable points only (internal::UsablePoint), so every
+  // The grid indexes usable points only (::graspeval::internal::UsablePoint), so every
   // neighbour it returns is one.
-  const internal::PointGrid grid(P, internal::PointGrid::SuggestKnnCell(P, kq));
+  const ::graspeval::internal::PointGrid grid(P, ::graspeval::internal::PointGrid::SuggestKnnCell(P, kq));
   std::vector<char> is_rim(static_cast<size_t>(n), 0);
   std::vector<Eigen::Vector3d> dirs(static_cast<size_t>(n), Eigen::Vector3d::Zero());
   const int threads = Threads(o.num_threads);
@@ -76,7 +76,7 @@ void UnorganizedRim(const Cloud& cloud, const Eigen::Vector3d& viewpoint,
 #pragma omp for schedule(dynamic, 256)
     for (Eigen::Index i = 0; i < n; ++i) {
       const Eigen::Vector3d p = P.col(i), nrm = cloud.normals.col(i);
-      if (!internal::UsablePoint(p) || !nrm.allFinite()) continue;
+      if (!::graspeval::internal::UsablePoint(p) || !nrm.allFinite()) continue;
       const Eigen::Vector3d to_p = p - viewpoint;
       if (!(to_p.norm() > 0)) continue;
       const Eigen::Vector3d ray = to_p.normalized();

@@ -18,7 +18,7 @@ ObjectClusters ClusterObjects(PointsView points, const std::optional<SupportPlan
     out.input_index.push_back(static_cast<int>(i));
   }
   object.conservativeResize(3, static_cast<Eigen::Index>(out.input_index.size()));
-  auto grid = std::make_shared<const PointGrid>(object, tolerance_m, PointGrid::Lattice::kWorld);
+  auto grid = std::make_shared<const PointGrid>(object, tolerance_m, PointGrid::Lattice::kWorld, PointGrid::Use::kCells);
   // Connected components of occupied cells (26-neighbourhood), labelled in the
   // order of the cells' coordinates (x, then y, then z): deterministic labels
   // that do not depend on the grid's own cell order.

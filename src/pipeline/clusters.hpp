@@ -13,11 +13,11 @@
 
 #include "graspeval/support_plane.hpp"
 #include "graspeval/cloud.hpp"
-#include "perception/grid.hpp"
+#include "util/point_grid.hpp"
 
 namespace graspeval::pipeline::internal {
 
-using ::graspeval::perception::internal::PointGrid;
+using ::graspeval::internal::PointGrid;
 
 struct ObjectClusters {
   Eigen::Matrix3Xd

@@ -10,7 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "graspeval/perception/perception.hpp"
-#include "perception/grid.hpp"
+#include "util/point_grid.hpp"
 #include "perception/shapes.hpp"
 
 namespace graspeval::perception {
@@ -29,7 +29,7 @@ TEST(PointGrid, KnnMatchesBruteForce) {
     pts.col(i) << s * u(rng), s * u(rng), s * u(rng);
   }
   pts.col(5).setConstant(std::nan(""));
-  const internal::PointGrid grid(pts, internal::PointGrid::SuggestKnnCell(pts, 12));
+  const ::graspeval::internal::PointGrid grid(pts, ::graspeval::internal::PointGrid::SuggestKnnCell(pts, 12));
   int checked = 0;
   grid.ForEachKnn(12, 2, [&](Eigen::Index q, const int* ids, const float* d2, int count, int) {
     if (q % 7 != 0) return;
@@ -53,7 +53,7 @@ TEST(PointGrid, RadiusMatchesBruteForce) {
   std::uniform_real_distribution<double> u(0, 0.2);
   Eigen::Matrix3Xd pts(3, 2000);
   for (int i = 0; i < 2000; ++i) pts.col(i) << u(rng), u(rng), u(rng);
-  const internal::PointGrid grid(pts, 0.02);
+  const ::graspeval::internal::PointGrid grid(pts, 0.02);
   grid.ForEachRadius(0.02, 1, [&](Eigen::Index q, const int* ids, const float*, int count, int) {
     if (q % 11 != 0) return;
     std::set<int> got(ids, ids + count), want;
@@ -205,7 +205,7 @@ TEST(PointGrid, Knn30OnVaryingDensitySurfaceMatchesBruteForce) {
   Eigen::Matrix3Xd pts(3, Eigen::Index(p.size()));
   for (std::size_t i = 0; i < p.size(); ++i) pts.col(Eigen::Index(i)) = p[i];
   const int n = int(pts.cols());
-  const internal::PointGrid grid(pts, internal::PointGrid::SuggestKnnCell(pts, 30));
+  const ::graspeval::internal::PointGrid grid(pts, ::graspeval::internal::PointGrid::SuggestKnnCell(pts, 30));
   std::vector<std::vector<int>> sets[2];
   for (int t = 0; t < 2; ++t) {
     sets[t].assign(std::size_t(n), {});

@@ -54,9 +54,9 @@
 #include "graspeval/pipeline/results.hpp"
 #include "graspeval/pipeline/sampling.hpp"
 
-namespace graspeval::perception::internal {
+namespace graspeval::internal {
 class PointGrid;
-}  // namespace graspeval::perception::internal
+}  // namespace graspeval::internal
 
 namespace graspeval::pipeline {
 
@@ -323,7 +323,7 @@ class Evaluator {
   int num_large_clusters_ = 0;
   std::vector<Eigen::Vector3d> cluster_centroids_;
   Eigen::Vector3d object_centroid_ = Eigen::Vector3d::Zero();
-  std::shared_ptr<const perception::internal::PointGrid> grid_;   // the object points
+  std::shared_ptr<const ::graspeval::internal::PointGrid> grid_;   // the object points
   // The sampler's index for the default line radius, excluding the plane band
   // (the scene's plane band) when there is a plane; Rank() builds a temporary
   // one when its sampling options need another index.

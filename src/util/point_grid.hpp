@@ -16,10 +16,7 @@
 
 #include "util/usable_point.hpp"
 
-namespace graspeval::perception::internal {
-
-using ::graspeval::internal::kMaxCoordinateM;
-using ::graspeval::internal::UsablePoint;
+namespace graspeval::internal {
 
 class PointGrid {
  public:
@@ -29,11 +26,17 @@ class PointGrid {
   /// the cells of a point set do not move with its extent (the clusters).
   enum class Lattice { kBoundingBox, kWorld };
 
+  /// What the grid is for. kQueries: the neighbour queries (ForEachKnn,
+  /// ForEachRadius, Knn) and the cell look-ups; it keeps a single-precision
+  /// copy of the points for them. kCells: the cell look-ups only (no copy).
+  enum class Use { kQueries, kCells };
+
   /// Indexes the usable columns of `points`. `cell_m` > 0 is the cell edge;
   /// it is enlarged when the bounding box would need more than 2^21 cells a side.
-  /// The neighbour queries (ForEachKnn, ForEachRadius, Knn) need kBoundingBox.
+  /// The neighbour queries need kBoundingBox and kQueries (std::logic_error
+  /// otherwise).
   PointGrid(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double cell_m,
-            Lattice lattice = Lattice::kBoundingBox);
+            Lattice lattice = Lattice::kBoundingBox, Use use = Use::kQueries);
 
   /// A cell edge suited to k-nearest queries on surface-like data (about 2 k
   /// points a cell, point-weighted), found from the bounding box and up to two
@@ -96,6 +99,8 @@ class PointGrid {
     const std::int64_t key = std::int64_t(cell_keys_[std::size_t(c)]);
     return {key % dims_[0], (key / dims_[0]) % dims_[1], key / (dims_[0] * dims_[1])};
   }
+  /// Linear key of occupied cell `c`: ix + dims_x (iy + dims_y iz).
+  std::uint64_t CellKey(std::int64_t c) const { return cell_keys_[std::size_t(c)]; }
   std::pair<int, int> CellRange(std::int64_t c) const {
     return {cell_start_[std::size_t(c)], cell_start_[std::size_t(c) + 1]};
   }
@@ -106,16 +111,20 @@ class PointGrid {
   std::int64_t Lookup(std::int64_t ix, std::int64_t iy, std::int64_t iz) const;
 
   double cell() const { return cell_; }
+  /// Cells a side (the indexed box; 1 x 1 x 1 when nothing is indexed).
+  Eigen::Matrix<std::int64_t, 3, 1> dims() const { return {dims_[0], dims_[1], dims_[2]}; }
   Eigen::Index num_indexed() const { return Eigen::Index(ids_.size()); }
   Eigen::Index num_cells() const { return Eigen::Index(cell_keys_.size()); }
 
  private:
+  void RequireQueries() const;
   void Gather(std::int64_t ix, std::int64_t iy, std::int64_t iz, int r, std::vector<int>* sorted_ids) const;
   void ExactKnn(const Eigen::Vector3f& q, int k, int start_ring, std::vector<std::pair<float, int>>* out) const;
 
   double cell_ = 0;
   double inv_cell_ = 0;   // kWorld: 1 / cell_
   Lattice lattice_ = Lattice::kBoundingBox;
+  Use use_ = Use::kQueries;
   double base_[3] = {0, 0, 0};  // kWorld: the first cell's coordinates, floor(min / cell)
   Eigen::Vector3d origin_;  // the first cell's minimum corner
   std::int64_t dims_[3] = {1, 1, 1};
@@ -127,4 +136,4 @@ class PointGrid {
   std::uint64_t table_mask_ = 0;
 };
 
-}  // namespace graspeval::perception::internal
+}  // namespace graspeval::internal

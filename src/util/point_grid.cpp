@@ -1,4 +1,4 @@
-#include "perception/grid.hpp"
+#include "util/point_grid.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,17 +11,33 @@
 #include <omp.h>
 #endif
 
-namespace graspeval::perception::internal {
+namespace graspeval::internal {
 
 namespace {
 
 inline std::uint64_t Hash(std::uint64_t key) { return key * 0x9E3779B97F4A7C15ull; }
 
-// LSD radix sort of (key, value) pairs by key, 11 bits a pass, passes above max_key skipped.
+// Stable sort of (key, value) pairs by key, keys < max_key. A counting sort
+// (one pass) when the key range is at most a few times the number of pairs,
+// else an LSD radix sort, 11 bits a pass, passes above max_key skipped. Both
+// are stable, so the order is the same either way.
 void RadixSort(std::vector<std::uint64_t>* keys, std::vector<int>* values, std::uint64_t max_key) {
   const std::size_t n = keys->size();
   std::vector<std::uint64_t> k2(n);
   std::vector<int> v2(n);
+  if (max_key <= 4 * std::uint64_t(n) + 4096) {
+    std::vector<std::uint32_t> count(std::size_t(max_key) + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) ++count[std::size_t((*keys)[i]) + 1];
+    for (std::size_t b = 0; b < std::size_t(max_key); ++b) count[b + 1] += count[b];
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t dst = count[std::size_t((*keys)[i])]++;
+      k2[dst] = (*keys)[i];
+      v2[dst] = (*values)[i];
+    }
+    keys->swap(k2);
+    values->swap(v2);
+    return;
+  }
   for (int shift = 0; shift < 64 && (max_key >> shift) != 0; shift += 11) {
     std::size_t count[2049] = {0};
     for (std::size_t i = 0; i < n; ++i) ++count[(((*keys)[i] >> shift) & 2047) + 1];
@@ -38,8 +54,9 @@ void RadixSort(std::vector<std::uint64_t>* keys, std::vector<int>* values, std::
 
 }  // namespace
 
-PointGrid::PointGrid(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double cell_m, Lattice lattice)
-    : lattice_(lattice) {
+PointGrid::PointGrid(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double cell_m, Lattice lattice,
+                     Use use)
+    : lattice_(lattice), use_(use) {
   if (!(cell_m > 0) || !std::isfinite(cell_m)) throw std::invalid_argument("PointGrid: cell must be positive");
   std::vector<int> valid;
   valid.reserve(std::size_t(points.cols()));
@@ -78,12 +95,14 @@ PointGrid::PointGrid(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double ce
   }
   RadixSort(&keys, &valid, std::uint64_t(dims_[0] * dims_[1] * dims_[2]));
   const std::size_t n = valid.size();
-  x_.resize(n); y_.resize(n); z_.resize(n);
   ids_ = valid;
-  for (std::size_t j = 0; j < n; ++j) {
-    x_[j] = float(points(0, valid[j]) - origin_.x());
-    y_[j] = float(points(1, valid[j]) - origin_.y());
-    z_[j] = float(points(2, valid[j]) - origin_.z());
+  if (use_ == Use::kQueries) {
+    x_.resize(n); y_.resize(n); z_.resize(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      x_[j] = float(points(0, valid[j]) - origin_.x());
+      y_[j] = float(points(1, valid[j]) - origin_.y());
+      z_[j] = float(points(2, valid[j]) - origin_.z());
+    }
   }
   for (std::size_t j = 0; j < n; ++j) {
     if (j == 0 || keys[j] != keys[j - 1]) {
@@ -140,6 +159,11 @@ double PointGrid::PointWeightedOccupancy() const {
     s += m * m;
   }
   return ids_.empty() ? 0.0 : s / double(ids_.size());
+}
+
+void PointGrid::RequireQueries() const {
+  if (use_ != Use::kQueries || lattice_ != Lattice::kBoundingBox)
+    throw std::logic_error("PointGrid: neighbour queries need a kBoundingBox grid built for kQueries");
 }
 
 std::int64_t PointGrid::Lookup(std::int64_t ix, std::int64_t iy, std::int64_t iz) const {
@@ -213,6 +237,7 @@ void PointGrid::ExactKnn(const Eigen::Vector3f& q, int k, int ring, std::vector<
 }
 
 void PointGrid::Knn(const Eigen::Vector3f& q_world, int k, std::vector<int>* ids, std::vector<float>* d2) const {
+  RequireQueries();
   ids->clear();
   d2->clear();
   if (ids_.empty() || k <= 0) return;
@@ -264,6 +289,7 @@ class BoundedMaxHeap {
 }  // namespace
 
 void PointGrid::ForEachKnn(int k, int num_threads, const Visitor& visit) const {
+  RequireQueries();
   const std::int64_t num_cells = std::int64_t(cell_keys_.size());
   const int n = int(ids_.size());
   const int kk = std::min(k, n);
@@ -467,6 +493,7 @@ void PointGrid::ForEachKnn(int k, int num_threads, const Visitor& visit) const {
 }
 
 void PointGrid::ForEachRadius(double radius_m, int num_threads, const Visitor& visit) const {
+  RequireQueries();
   const std::int64_t num_cells = std::int64_t(cell_keys_.size());
   const int ring = int(std::ceil(radius_m / cell_ - 1e-9));
   const float r2 = float(radius_m * radius_m);
@@ -498,4 +525,4 @@ void PointGrid::ForEachRadius(double radius_m, int num_threads, const Visitor& v
   }
 }
 
-}  // namespace graspeval::perception::internal
+}  // namespace graspeval::internal
