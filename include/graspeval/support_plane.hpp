@@ -13,6 +13,11 @@ struct SupportPlane {
   double offset_m = 0.0;                              ///< d, metres
   /// Signed height of p_B above the plane, metres (negative below).
   double Height(const Eigen::Vector3d& p_B) const { return normal.dot(p_B) - offset_m; }
+  /// The one table test of every stage: p_B lies on the support (within the
+  /// plane band above it, band_m >= 0) or below it. Such points belong to the
+  /// support, not to an object; collisions treat the half-space below the
+  /// plane as solid instead.
+  bool OnOrBelow(const Eigen::Vector3d& p_B, double band_m) const { return Height(p_B) <= band_m; }
 };
 
 }  // namespace graspeval

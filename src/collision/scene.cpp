@@ -224,7 +224,7 @@ Scene Scene::FromCloud(const Cloud& cloud, const SceneOptions& options) {
     if (!internal::UsablePoint(p)) continue;  // NaN, or beyond any sensor's range
     ++finite;
     if (options.support_plane &&
-        options.support_plane->Height(p) <= options.plane_inlier_distance_m) {
+        options.support_plane->OnOrBelow(p, options.plane_inlier_distance_m)) {
       continue;  // on or below the plane: the half-space stands for it
     }
     pts.push_back(p);

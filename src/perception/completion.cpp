@@ -162,18 +162,13 @@ Vec3 Perpendicular(const Vec3& d) {
   return d.cross(e).normalized();
 }
 
-struct Support {
-  Vec3 up;        // unit, free side
-  double offset;  // up . p + offset = 0
-  double Height(const Vec3& p) const { return up.dot(p) + offset; }
-};
 
 // The usable part of the input.
 struct Cluster {
   Eigen::Matrix3Xd p, n;  // points and unit outward normals
   Vec3 centroid = Vec3::Zero();
   Vec3 viewpoint = Vec3::Zero();
-  std::optional<Support> support;
+  std::optional<SupportPlane> support;  // unit normal
   int size() const { return int(p.cols()); }
 };
 
@@ -193,7 +188,7 @@ Cluster MakeCluster(PointsView points, NormalsView normals, const Vec3& viewpoin
       throw std::invalid_argument(
           std::string(caller) +
           ": support plane must have a finite non-zero normal and a finite offset");
-    c.support = Support{support->normal / len, -support->offset_m / len};  // up . p + offset = 0
+    c.support = SupportPlane{support->normal / len, support->offset_m / len};
   }
   std::vector<int> use;
   use.reserve(std::size_t(points.cols()));
@@ -280,7 +275,7 @@ class HiddenSurface {
       const double h = c_.support->Height(p);
       if (h < -1e-9) return;
       // Resting on the support: touching the table, never reachable.
-      if (h < o_.inlier_distance_m && n.dot(c_.support->up) < -cos_rest_) return;
+      if (h < o_.inlier_distance_m && n.dot(c_.support->normal) < -cos_rest_) return;
     }
     // Facing the sensor: seen unless occluded or out of view, which shows as
     // no observed point nearby.
@@ -481,7 +476,7 @@ Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near,
 
   bool standing = false;
   if (c.support) {
-    const double along = d.dot(c.support->up);
+    const double along = d.dot(c.support->normal);
     if (std::abs(along) >= std::cos(o.max_axis_angle_rad)) {
       standing = true;
       if (along < 0) d = -d;
@@ -549,7 +544,7 @@ Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near,
   if (bottom) t_lo = *bottom;
   if (standing) {
     // The object rests on the plane: its bottom is where the axis meets it.
-    t_lo = -(c.support->up.dot(a) + c.support->offset) / c.support->up.dot(d);
+    t_lo = -(c.support->normal.dot(a) - c.support->offset_m) / c.support->normal.dot(d);
   }
   if (!(t_hi - t_lo > 2 * o.point_spacing_m))
     return Fail("cylinder: observed length along the axis too short");
@@ -719,7 +714,7 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
     // its yaw, which the dominant side face gives (sample consensus on the
     // points whose normals are within 20 degrees of horizontal). The other
     // faces are found below from the normals along each axis.
-    const Vec3 up = c.support->up;
+    const Vec3 up = c.support->normal;
     const std::vector<int> side =
         members(subset, faces, [&](int i) { return std::abs(c.n.col(i).dot(up)) < 0.34; });
     if (int(side.size()) < min_subset_face) return Fail("box: no side face observed");
@@ -798,7 +793,7 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
   }  // without a support plane
   if (c.support) {
     // A box at rest sits on a face: one axis is the support normal.
-    const Vec3 up = c.support->up;
+    const Vec3 up = c.support->normal;
     int k = 0;
     for (int j = 1; j < 3; ++j)
       if (std::abs(axes.col(j).dot(up)) > std::abs(axes.col(k).dot(up))) k = j;
@@ -913,7 +908,7 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
   }
   if (c.support) {
     for (int k = 0; k < 3; ++k)
-      if (axes.col(k).dot(c.support->up) > 0.999) lo[k] = -c.support->offset;
+      if (axes.col(k).dot(c.support->normal) > 0.999) lo[k] = c.support->offset_m;
   }
   if (!((hi - lo).minCoeff() > o.point_spacing_m))
     return Fail("box: an extent is shorter than point_spacing_m");
@@ -1112,7 +1107,7 @@ Fit CompleteBySymmetry(const Cluster& c, const CompletionOptions& o) {
   const Vec3 view = (c.centroid - c.viewpoint).normalized();
   Vec3 a = view, b = Perpendicular(view);
   if (c.support) {
-    const Vec3 up = c.support->up;
+    const Vec3 up = c.support->normal;
     a = view - view.dot(up) * up;
     a = a.norm() > 1e-6 ? a.normalized() : Perpendicular(up);
     b = up.cross(a);

@@ -13,7 +13,7 @@ ObjectClusters ClusterObjects(PointsView points, const std::optional<SupportPlan
   for (Eigen::Index i = 0; i < points.cols(); ++i) {
     const Eigen::Vector3d p = points.col(i);
     if (!p.allFinite()) continue;
-    if (plane && plane->Height(p) <= plane_band_m) continue;
+    if (plane && plane->OnOrBelow(p, plane_band_m)) continue;
     object.col(static_cast<Eigen::Index>(out.input_index.size())) = p;
     out.input_index.push_back(static_cast<int>(i));
   }
