@@ -17,27 +17,11 @@ namespace {
 
 inline std::uint64_t Hash(std::uint64_t key) { return key * 0x9E3779B97F4A7C15ull; }
 
-// Stable sort of (key, value) pairs by key, keys < max_key. A counting sort
-// (one pass) when the key range is at most a few times the number of pairs,
-// else an LSD radix sort, 11 bits a pass, passes above max_key skipped. Both
-// are stable, so the order is the same either way.
+// LSD radix sort of (key, value) pairs by key, 11 bits a pass, passes above max_key skipped.
 void RadixSort(std::vector<std::uint64_t>* keys, std::vector<int>* values, std::uint64_t max_key) {
   const std::size_t n = keys->size();
   std::vector<std::uint64_t> k2(n);
   std::vector<int> v2(n);
-  if (max_key <= 4 * std::uint64_t(n) + 4096) {
-    std::vector<std::uint32_t> count(std::size_t(max_key) + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) ++count[std::size_t((*keys)[i]) + 1];
-    for (std::size_t b = 0; b < std::size_t(max_key); ++b) count[b + 1] += count[b];
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t dst = count[std::size_t((*keys)[i])]++;
-      k2[dst] = (*keys)[i];
-      v2[dst] = (*values)[i];
-    }
-    keys->swap(k2);
-    values->swap(v2);
-    return;
-  }
   for (int shift = 0; shift < 64 && (max_key >> shift) != 0; shift += 11) {
     std::size_t count[2049] = {0};
     for (std::size_t i = 0; i < n; ++i) ++count[(((*keys)[i] >> shift) & 2047) + 1];
