@@ -136,6 +136,19 @@ ConeKind ParseConeKind(const Reader& r, std::string_view tok, long line) {
 }
 
 // Reads "count k" then k cone lines; the sizes must add up to count.
+// A coordinate section: a count line, then that many entry lines of `arity`
+// tokens each; parse(tokens, line number) gives each entry, appended to *out.
+template <typename V, typename Parse>
+void ReadEntries(Reader& r, const char* keyword, size_t arity, V* out, Parse&& parse) {
+  const Line& l = r.Next(keyword);
+  const long nnz = r.Count(r.Tokens(l, 1, keyword)[0], l.number, keyword);
+  out->reserve(out->size() + size_t(nnz));
+  for (long k = 0; k < nnz; ++k) {
+    const Line& e = r.Next(keyword);
+    out->push_back(parse(r.Tokens(e, arity, keyword), e.number));
+  }
+}
+
 std::vector<ConeBlock> ReadConeList(Reader& r, const char* keyword, long max_count, long* count) {
   const Line& head = r.Next(keyword);
   auto tok = r.Tokens(head, 2, keyword);
@@ -211,41 +224,26 @@ CbfModel ParseCbf(const std::string& text, const std::string& name) {
       have_con = true;
     } else if (key == "OBJACOORD") {
       if (!have_var) r.Fail(kw.number, "OBJACOORD before VAR");
-      const Line& l = r.Next("OBJACOORD");
-      const long nnz = r.Count(r.Tokens(l, 1, "OBJACOORD")[0], l.number, "OBJACOORD");
-      obj.reserve(obj.size() + nnz);
-      for (long k = 0; k < nnz; ++k) {
-        const Line& e = r.Next("OBJACOORD");
-        auto t = r.Tokens(e, 2, "OBJACOORD");
-        const int j = static_cast<int>(r.Integer(t[0], e.number, "OBJACOORD variable index", 0, n - 1));
-        obj.push_back({j, r.Real(t[1], e.number, "OBJACOORD value")});
-      }
+      ReadEntries(r, "OBJACOORD", 2, &obj, [&](const auto& t, long line) {
+        const int j = static_cast<int>(r.Integer(t[0], line, "OBJACOORD variable index", 0, n - 1));
+        return std::make_pair(j, r.Real(t[1], line, "OBJACOORD value"));
+      });
     } else if (key == "OBJBCOORD") {
       const Line& l = r.Next("OBJBCOORD");
       obj_const += r.Real(r.Tokens(l, 1, "OBJBCOORD")[0], l.number, "OBJBCOORD value");
     } else if (key == "ACOORD") {
       if (!have_var || !have_con) r.Fail(kw.number, "ACOORD before VAR and CON");
-      const Line& l = r.Next("ACOORD");
-      const long nnz = r.Count(r.Tokens(l, 1, "ACOORD")[0], l.number, "ACOORD");
-      acoord.reserve(acoord.size() + nnz);
-      for (long k = 0; k < nnz; ++k) {
-        const Line& e = r.Next("ACOORD");
-        auto t = r.Tokens(e, 3, "ACOORD");
-        const long i = r.Integer(t[0], e.number, "ACOORD constraint index", 0, mcon - 1);
-        const int j = static_cast<int>(r.Integer(t[1], e.number, "ACOORD variable index", 0, n - 1));
-        acoord.push_back({i, {j, r.Real(t[2], e.number, "ACOORD value")}});
-      }
+      ReadEntries(r, "ACOORD", 3, &acoord, [&](const auto& t, long line) {
+        const long i = r.Integer(t[0], line, "ACOORD constraint index", 0, mcon - 1);
+        const int j = static_cast<int>(r.Integer(t[1], line, "ACOORD variable index", 0, n - 1));
+        return std::make_pair(i, std::make_pair(j, r.Real(t[2], line, "ACOORD value")));
+      });
     } else if (key == "BCOORD") {
       if (!have_con) r.Fail(kw.number, "BCOORD before CON");
-      const Line& l = r.Next("BCOORD");
-      const long nnz = r.Count(r.Tokens(l, 1, "BCOORD")[0], l.number, "BCOORD");
-      bcoord.reserve(bcoord.size() + nnz);
-      for (long k = 0; k < nnz; ++k) {
-        const Line& e = r.Next("BCOORD");
-        auto t = r.Tokens(e, 2, "BCOORD");
-        const long i = r.Integer(t[0], e.number, "BCOORD constraint index", 0, mcon - 1);
-        bcoord.push_back({i, r.Real(t[1], e.number, "BCOORD value")});
-      }
+      ReadEntries(r, "BCOORD", 2, &bcoord, [&](const auto& t, long line) {
+        const long i = r.Integer(t[0], line, "BCOORD constraint index", 0, mcon - 1);
+        return std::make_pair(i, r.Real(t[1], line, "BCOORD value"));
+      });
     } else if (key == "INT" || key == "PSDVAR" || key == "PSDCON" || key == "OBJFCOORD" || key == "FCOORD" ||
                key == "HCOORD" || key == "DCOORD" || key == "POWCONES" || key == "POW*CONES" ||
                key == "EXP" || key == "POW" || key == "CHANGE") {
