@@ -136,11 +136,8 @@ struct StageSums {
   }
 };
 
-// End to end after loading: sampling + geometry + mechanics + ranking.
-void BM_PipelineRankKinect(benchmark::State& state) {
-  const KinectScene& k = Kinect();
-  const pipeline::Evaluator ev = MakeEvaluator(k, static_cast<int>(state.range(1)));
-  const pipeline::RankOptions ro = Options(static_cast<int>(state.range(0)), k);
+// Ranks with `ro` once per iteration; reports candidates/s and the stage sums.
+void RankLoop(benchmark::State& state, const pipeline::Evaluator& ev, const pipeline::RankOptions& ro) {
   StageSums sums;
   for (auto _ : state) {
     const pipeline::RankResult r = ev.Rank(ro);
@@ -149,6 +146,14 @@ void BM_PipelineRankKinect(benchmark::State& state) {
   }
   state.counters["candidates/s"] = benchmark::Counter(static_cast<double>(sums.candidates), benchmark::Counter::kIsRate);
   sums.Report(state, static_cast<double>(state.iterations()));
+}
+
+// End to end after loading: sampling + geometry + mechanics + ranking.
+void BM_PipelineRankKinect(benchmark::State& state) {
+  const KinectScene& k = Kinect();
+  const pipeline::Evaluator ev = MakeEvaluator(k, static_cast<int>(state.range(1)));
+  const pipeline::RankOptions ro = Options(static_cast<int>(state.range(0)), k);
+  RankLoop(state, ev, ro);
 }
 BENCHMARK(BM_PipelineRankKinect)
     ->ArgNames({"samples", "threads"})
@@ -171,14 +176,7 @@ void BM_PipelineRankKinectHand(benchmark::State& state) {
     ro.fingertip_sampling.plane_offset_m = k.plane->offset_m;
     ro.fingertip_sampling.exclude_below_m = 0.005;
   }
-  StageSums sums;
-  for (auto _ : state) {
-    const pipeline::RankResult r = ev.Rank(ro);
-    sums.Add(r.summary);
-    benchmark::DoNotOptimize(r.grasps.data());
-  }
-  state.counters["candidates/s"] = benchmark::Counter(static_cast<double>(sums.candidates), benchmark::Counter::kIsRate);
-  sums.Report(state, static_cast<double>(state.iterations()));
+  RankLoop(state, ev, ro);
 }
 BENCHMARK(BM_PipelineRankKinectHand)
     ->ArgNames({"hand", "samples", "threads"})

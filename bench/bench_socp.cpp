@@ -40,21 +40,30 @@ void Report(benchmark::State& state, const graspeval::socp::Result& r, double us
   state.counters["objective"] = r.primal_objective;
 }
 
-void BM_RequiredForceSolve(benchmark::State& state) {
-  const int contacts = static_cast<int>(state.range(0));
-  const bool soft = state.range(1) != 0;
-  const Problem p = RequiredForceProblem(contacts, soft);
-  MaybeWriteCbf(p, std::string(soft ? "soft" : "point") + std::to_string(contacts));
+// Solves `p` once per iteration (after an Update with the same data when
+// `update`); reports and returns the last result, and reports the time per
+// interior-point iteration.
+graspeval::socp::Result SolveLoop(benchmark::State& state, const Problem& p, bool update) {
   Solver solver{Settings{}};
   solver.Setup(p);
   graspeval::socp::Result r;
   double per_iteration = 0.0;
   for (auto _ : state) {
+    if (update) solver.Update(p);
     r = solver.Solve();
     benchmark::DoNotOptimize(r.primal_objective);
     per_iteration += 1e6 * r.solve_time_s / std::max(r.iterations, 1);
   }
   Report(state, r, per_iteration);
+  return r;
+}
+
+void BM_RequiredForceSolve(benchmark::State& state) {
+  const int contacts = static_cast<int>(state.range(0));
+  const bool soft = state.range(1) != 0;
+  const Problem p = RequiredForceProblem(contacts, soft);
+  MaybeWriteCbf(p, std::string(soft ? "soft" : "point") + std::to_string(contacts));
+  SolveLoop(state, p, /*update=*/false);
 }
 BENCHMARK(BM_RequiredForceSolve)
     ->ArgNames({"contacts", "soft"})
@@ -125,17 +134,7 @@ void BM_RequiredForceUpdateSolve(benchmark::State& state) {
   const int contacts = static_cast<int>(state.range(0));
   const bool soft = state.range(1) != 0;
   const Problem p = RequiredForceProblem(contacts, soft);
-  Solver solver{Settings{}};
-  solver.Setup(p);
-  graspeval::socp::Result r;
-  double per_iteration = 0.0;
-  for (auto _ : state) {
-    solver.Update(p);
-    r = solver.Solve();
-    benchmark::DoNotOptimize(r.primal_objective);
-    per_iteration += 1e6 * r.solve_time_s / std::max(r.iterations, 1);
-  }
-  Report(state, r, per_iteration);
+  SolveLoop(state, p, /*update=*/true);
 }
 BENCHMARK(BM_RequiredForceUpdateSolve)
     ->ArgNames({"contacts", "soft"})
@@ -153,16 +152,7 @@ void BM_Dimacs(benchmark::State& state, const std::string& file) {
     state.SkipWithError(e.what());
     return;
   }
-  Solver solver{Settings{}};
-  solver.Setup(model.problem);
-  graspeval::socp::Result r;
-  double per_iteration = 0.0;
-  for (auto _ : state) {
-    r = solver.Solve();
-    benchmark::DoNotOptimize(r.primal_objective);
-    per_iteration += 1e6 * r.solve_time_s / std::max(r.iterations, 1);
-  }
-  Report(state, r, per_iteration);
+  const graspeval::socp::Result r = SolveLoop(state, model.problem, /*update=*/false);
   state.counters["objective"] = model.FileObjective(r.primal_objective);
 }
 BENCHMARK_CAPTURE(BM_Dimacs, nb, std::string("nb.cbf"))->Unit(benchmark::kMillisecond)->Iterations(3);
