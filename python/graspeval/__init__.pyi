@@ -47,6 +47,9 @@ class Gripper:
     pad_height_m: float
     pad_center_z_m: float
     fingertip_depth_m: float
+    is_multi_finger: bool
+    num_fingers: int
+    fingertips: List[Dict[str, Any]]
 
 class PreparedScene:
     cloud: Cloud

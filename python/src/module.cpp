@@ -205,8 +205,22 @@ struct PyMesh {
 };
 
 struct PyGripper {
-  collision::ParallelJawGripper gripper;
-  std::string label;  // the preset name or file given
+  cli::GripperModel model;  // a parallel-jaw gripper or a multi-finger hand
+  std::string label;        // the preset name or file given
+
+  const collision::ParallelJawGripper* jaw() const {
+    return std::get_if<collision::ParallelJawGripper>(&model);
+  }
+  const collision::MultiFingerHand* hand() const {
+    return std::get_if<collision::MultiFingerHand>(&model);
+  }
+  std::string name() const { return jaw() ? jaw()->name : hand()->name; }
+  /// The parallel-jaw gripper, or ValueError naming `what` for a hand.
+  const collision::ParallelJawGripper& Jaw(const std::string& what) const {
+    if (!jaw())
+      ValueError(what + ": needs a parallel-jaw gripper; " + label + " is a multi-finger hand");
+    return *jaw();
+  }
 };
 
 struct PyScene {
@@ -222,7 +236,7 @@ struct PyResult {
   report::RunInfo info;
   std::shared_ptr<const pipeline::PreparedScene> prepared;
   std::shared_ptr<const pipeline::Evaluator> evaluator;
-  collision::ParallelJawGripper gripper;
+  PyGripper gripper;
   double begin_s = 0.0, end_s = 0.0;  // the C++ work, time.monotonic() seconds
   py::object grasps, summary;         // built on first access
 };
@@ -270,15 +284,12 @@ PyGripper GripperArg(const py::handle& obj) {
   PyGripper g;
   if (py::isinstance<py::dict>(obj)) {
     const nlohmann::json doc = FromPython(obj, "");
-    cli::GripperModel model = cli::ParseGripperJson(doc, "gripper");
-    if (!std::holds_alternative<collision::ParallelJawGripper>(model))
-      ValueError("gripper: only parallel-jaw grippers are evaluated (got a multi-finger hand)");
-    g.gripper = std::get<collision::ParallelJawGripper>(model);
-    g.label = g.gripper.name.empty() ? "gripper" : g.gripper.name;
+    g.model = cli::ParseGripperJson(doc, "gripper");
+    g.label = g.name().empty() ? "gripper" : g.name();
     return g;
   }
   g.label = PathArg(obj, "gripper");
-  g.gripper = cli::LoadParallelJawGripper(g.label);
+  g.model = cli::LoadGripper(g.label);
   return g;
 }
 
@@ -299,7 +310,8 @@ class PyEvaluator {
     if (!e) {
       pipeline::EvaluatorOptions o = options_;
       o.num_threads = threads;
-      e = std::make_shared<const pipeline::Evaluator>(*scene_.prepared, gripper_.gripper, o);
+      e = gripper_.jaw() ? std::make_shared<const pipeline::Evaluator>(*scene_.prepared, *gripper_.jaw(), o)
+                         : std::make_shared<const pipeline::Evaluator>(*scene_.prepared, *gripper_.hand(), o);
     }
     return e;
   }
@@ -318,7 +330,7 @@ class PyEvaluator {
     r.info.completion = scene_.completion;
     r.prepared = scene_.prepared;
     r.evaluator = std::move(ev);
-    r.gripper = gripper_.gripper;
+    r.gripper = gripper_;
     r.begin_s = begin_s;
     r.end_s = end_s;
     return r;
@@ -724,27 +736,61 @@ organized Cloud in the camera's optical frame (NaN rows where there is no readin
 
   // ------------------------------------------------------------ Gripper
   py::class_<PyGripper>(m, "Gripper", R"doc(
-A parallel-jaw gripper: Gripper("franka_panda"), Gripper("robotiq_2f85"), the path
-of a gripper JSON file (see data/grippers/), or a dict with that JSON's keys.
-Frame {G}: origin at the TCP between the pads, z = approach, y = closing.)doc")
+A gripper: a parallel-jaw gripper (Gripper("franka_panda"), Gripper("robotiq_2f85")), a
+multi-finger hand (Gripper("robotiq_3f_wide"), "robotiq_3f_basic", "circular_3finger"),
+the path of a gripper JSON file ("type": "parallel_jaw" or "multi_finger"; see
+data/grippers/), or a dict with that JSON's keys. Frame {G}: origin at the TCP, z =
+approach; a parallel-jaw gripper closes along y. A hand's grasps have one contact per
+finger. The pad and opening properties belong to parallel-jaw grippers (ValueError
+for a hand); fingertips lists a hand's fingers.)doc")
       .def(py::init([](const py::handle& spec) { return GripperArg(spec); }), py::arg("spec"))
-      .def_property_readonly("name", [](const PyGripper& g) { return g.gripper.name; })
+      .def_property_readonly("name", [](const PyGripper& g) { return g.name(); })
+      .def_property_readonly("is_multi_finger", [](const PyGripper& g) { return g.hand() != nullptr; })
+      .def_property_readonly(
+          "num_fingers",
+          [](const PyGripper& g) { return g.hand() ? static_cast<int>(g.hand()->fingertips.size()) : 2; })
       .def_property_readonly("max_opening_m",
-                             [](const PyGripper& g) { return g.gripper.max_opening_m; })
+                             [](const PyGripper& g) { return g.Jaw("max_opening_m").max_opening_m; })
       .def_property_readonly("min_opening_m",
-                             [](const PyGripper& g) { return g.gripper.min_opening_m; })
+                             [](const PyGripper& g) { return g.Jaw("min_opening_m").min_opening_m; })
       .def_property_readonly("pad_width_m",
-                             [](const PyGripper& g) { return g.gripper.pad_width_m; })
+                             [](const PyGripper& g) { return g.Jaw("pad_width_m").pad_width_m; })
       .def_property_readonly("pad_height_m",
-                             [](const PyGripper& g) { return g.gripper.pad_height_m; })
+                             [](const PyGripper& g) { return g.Jaw("pad_height_m").pad_height_m; })
       .def_property_readonly("pad_center_z_m",
-                             [](const PyGripper& g) { return g.gripper.pad_center_z_m; })
+                             [](const PyGripper& g) { return g.Jaw("pad_center_z_m").pad_center_z_m; })
       .def_property_readonly(
           "fingertip_depth_m",
-          [](const PyGripper& g) { return pipeline::FingertipDepth(g.gripper); },
+          [](const PyGripper& g) { return pipeline::FingertipDepth(g.Jaw("fingertip_depth_m")); },
           "distance from the TCP to the fingertips along the approach (z of {G}), metres")
+      .def_property_readonly(
+          "fingertips",
+          [](const PyGripper& g) {
+            py::list out;
+            if (!g.hand()) return out;
+            for (const collision::Fingertip& f : g.hand()->fingertips) {
+              py::dict d;
+              d["position_m"] = std::vector<double>(f.position_m.data(), f.position_m.data() + 3);
+              d["closing_direction"] =
+                  std::vector<double>(f.closing_direction.data(), f.closing_direction.data() + 3);
+              d["travel_m"] = f.travel_m;
+              d["radius_m"] = f.radius_m;
+              d["length_m"] = f.length_m;
+              out.append(d);
+            }
+            return out;
+          },
+          "A hand's fingertips in {G} at full opening (position_m, closing_direction, travel_m, "
+          "radius_m, length_m); empty for a parallel-jaw gripper")
       .def("__repr__", [](const PyGripper& g) { return "<graspeval.Gripper " + g.label + ">"; });
-  m.def("gripper_presets", &collision::PresetNames, "Names of the built-in gripper presets.");
+  m.def(
+      "gripper_presets",
+      []() {
+        std::vector<std::string> names = collision::PresetNames();
+        for (const std::string& n : collision::HandPresetNames()) names.push_back(n);
+        return names;
+      },
+      "Names of the built-in grippers: the parallel-jaw presets, then the multi-finger hands.");
 
   // ------------------------------------------------------------ PreparedScene
   py::class_<PyScene>(m, "PreparedScene", R"doc(
@@ -944,7 +990,7 @@ ranks:    (K,) int (0 for rejected);  objects: (K,) int (-1 when none))doc")
                              })
       .def_property_readonly("gripper",
                              [](const PyResult& r) {
-                               return PyGripper{r.gripper, r.info.gripper};
+                               return r.gripper;
                              })
       .def_property_readonly(
           "_cpp_interval", [](const PyResult& r) { return std::make_pair(r.begin_s, r.end_s); },
@@ -958,7 +1004,7 @@ ranks:    (K,) int (0 for rejected);  objects: (K,) int (-1 when none))doc")
       .def(
           "graspnet_array",
           [](const PyResult& r) {
-            const perception::NpyMatrix m = pipeline::GraspNetMatrix(r.result.grasps, r.gripper);
+            const perception::NpyMatrix m = pipeline::GraspNetMatrix(r.result.grasps, r.gripper.Jaw("graspnet_array"));
             py::array_t<double> a(
                 {static_cast<py::ssize_t>(m.rows()), static_cast<py::ssize_t>(m.cols())});
             std::copy(m.data(), m.data() + m.size(), a.mutable_data());
@@ -1233,17 +1279,19 @@ max_normal_force, metrics). Unknown keys raise ValueError naming them. Returns
     const DoubleArray a = FloatArray(rows, label.c_str(), {pipeline::kGraspNetRowSize});
     const perception::NpyMatrix mat = Eigen::Map<const perception::NpyMatrix>(
         a.data(), static_cast<Eigen::Index>(a.shape(0)), pipeline::kGraspNetRowSize);
+    const collision::ParallelJawGripper& jaw = gripper.Jaw(label);
     const std::vector<pipeline::GraspNetGrasp> grasps = pipeline::GraspNetFromMatrix(mat, label);
     py::array_t<double> out(
         {static_cast<py::ssize_t>(grasps.size()), py::ssize_t(4), py::ssize_t(4)});
     for (std::size_t k = 0; k < grasps.size(); ++k)
       Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(out.mutable_data() + 16 * k) =
-          pipeline::GraspNetToPose(grasps[k], gripper.gripper);
+          pipeline::GraspNetToPose(grasps[k], jaw);
     return out;
   });
   m.def("_poses_to_graspnet",
         [](const py::handle& poses, const py::handle& widths, const py::handle& scores,
            const py::handle& objects, const PyGripper& gripper) {
+          const collision::ParallelJawGripper& jaw = gripper.Jaw("graspnet rows");
           const std::vector<Eigen::Matrix4d> X = PosesArg(poses);
           const auto n = static_cast<py::ssize_t>(X.size());
           const DoubleArray w = FloatArray(widths, "widths", {}, n),
@@ -1253,7 +1301,7 @@ max_normal_force, metrics). Unknown keys raise ValueError naming them. Returns
           for (py::ssize_t k = 0; k < n; ++k) {
             const auto row =
                 pipeline::PoseToGraspNet(X[static_cast<std::size_t>(k)], w.data()[k], s.data()[k],
-                                         static_cast<int>(o.data()[k]), gripper.gripper)
+                                         static_cast<int>(o.data()[k]), jaw)
                     .Row();
             std::copy(row.data(), row.data() + row.size(),
                       out.mutable_data() + k * pipeline::kGraspNetRowSize);

@@ -66,3 +66,29 @@ def test_evaluate_same_as_cli(tmp_path):
     r = graspeval.Evaluator(graspeval.prepare_scene(BOX_SCENE), "franka_panda").evaluate(poses)
     assert len(r) == len(poses) > 6   # every given pose, rejected ones too
     _compare(r, doc)
+
+
+def test_multi_finger_hand_ranks_and_evaluates_as_the_cli(tmp_path):
+    """A three-finger hand from Python: one contact per finger, the command line's ranking."""
+    path = realdata("clouds/objects/gpd_krylon.pcd")
+    out, evaluated = tmp_path / "hand.json", tmp_path / "hand_evaluated.json"
+    run_cli("rank", "--cloud", path, "--gripper", "robotiq_3f_wide", "--num-samples", 300, "--top", 5,
+            "--threads", 2, "-o", out)
+    hand = graspeval.Gripper("robotiq_3f_wide")
+    assert hand.is_multi_finger and hand.num_fingers == len(hand.fingertips) == 3
+    ev = graspeval.Evaluator(graspeval.prepare_scene(path, threads=2), hand)
+    r = ev.rank(num_samples=300, top_k=5, threads=2)
+    _compare(r, read_json(out))
+    assert all(len(g["contacts"]) == 3 for g in r.grasps)
+    assert r.gripper.name == "robotiq_3f_wide"
+    # evaluate() of the ranked poses gives the command line's evaluate document.
+    run_cli("evaluate", "--cloud", path, "--gripper", "robotiq_3f_wide", "--grasps", out, "--threads", 2,
+            "-o", evaluated)
+    e = ev.evaluate(r.poses, threads=2)
+    assert [g["status"] for g in e.grasps] == [g["status"] for g in read_json(evaluated)["grasps"]]
+    np.testing.assert_array_equal(e.scores, [g["score"] for g in read_json(evaluated)["grasps"]])
+    # Parallel-jaw-only views of a hand are errors that say so.
+    with pytest.raises(ValueError, match="max_opening_m: needs a parallel-jaw gripper"):
+        hand.max_opening_m
+    with pytest.raises(ValueError, match="graspnet_array: needs a parallel-jaw gripper"):
+        r.graspnet_array()
