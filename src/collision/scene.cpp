@@ -57,8 +57,8 @@ void BuildGrid(const std::vector<Eigen::Vector3d>& pts, const std::vector<Eigen:
   // The shared point index sorts the points by cell (bounding-box lattice, the
   // same cells as g's); g adds the dense per-cell table its box queries walk.
   const Eigen::Map<const Eigen::Matrix3Xd> P(pts.empty() ? nullptr : pts.front().data(), 3, Eigen::Index(pts.size()));
-  using ::graspeval::internal::PointGrid;
-  const PointGrid index(P, cell, PointGrid::Lattice::kBoundingBox, PointGrid::Use::kCells);
+  using Index = ::graspeval::internal::PointGrid;  // not this file's PointGrid (g's type)
+  const Index index(P, cell, Index::Lattice::kBoundingBox, Index::Use::kCells);
   g.cell = index.cell();
   g.origin = lo;
   const Eigen::Matrix<std::int64_t, 3, 1> dims = index.dims();

@@ -67,10 +67,6 @@ void CheckPngStructure(const std::string& path) {
   }
 }
 
-}  // namespace
-
-namespace {
-
 // The checks of CameraIntrinsics::Validate; `bad(field, what)` does not return.
 template <typename Bad>
 void CheckIntrinsics(const CameraIntrinsics& c, Bad&& bad) {

@@ -60,7 +60,6 @@ class PointGrid;
 
 namespace graspeval::pipeline {
 
-
 /// Standard gravity, m/s^2.
 inline constexpr double kStandardGravity = 9.81;
 
