@@ -378,6 +378,14 @@ py::array PerGrasp(const std::vector<pipeline::GraspResult>& grasps, F f) {
   return std::move(out);
 }
 
+// A result property: `member` of every grasp, as an array.
+template <typename T>
+auto PerGraspField(T pipeline::GraspResult::*member) {
+  return [member](const PyResult& r) {
+    return PerGrasp(r.result.grasps, [member](const pipeline::GraspResult& g) { return g.*member; });
+  };
+}
+
 Eigen::SparseMatrix<double, Eigen::ColMajor, int> CscArg(const py::tuple& t, const char* field) {
   if (t.size() != 5)
     ValueError(std::string(field) + ": expected (rows, cols, data, indices, indptr)");
@@ -952,35 +960,11 @@ ranks:    (K,) int (0 for rejected);  objects: (K,) int (-1 when none))doc")
                                return r.summary;
                              })
       .def_property_readonly("poses", [](const PyResult& r) { return PosesArray(r.result.grasps); })
-      .def_property_readonly("scores",
-                             [](const PyResult& r) {
-                               return PerGrasp(r.result.grasps, [](const pipeline::GraspResult& g) {
-                                 return g.score;
-                               });
-                             })
-      .def_property_readonly("widths",
-                             [](const PyResult& r) {
-                               return PerGrasp(r.result.grasps, [](const pipeline::GraspResult& g) {
-                                 return g.width_m;
-                               });
-                             })
-      .def_property_readonly(
-          "ranks",
-          [](const PyResult& r) {
-            return PerGrasp(r.result.grasps, [](const pipeline::GraspResult& g) { return g.rank; });
-          })
-      .def_property_readonly("objects",
-                             [](const PyResult& r) {
-                               return PerGrasp(r.result.grasps, [](const pipeline::GraspResult& g) {
-                                 return g.object;
-                               });
-                             })
-      .def_property_readonly("candidate_indices",
-                             [](const PyResult& r) {
-                               return PerGrasp(r.result.grasps, [](const pipeline::GraspResult& g) {
-                                 return g.candidate_index;
-                               });
-                             })
+      .def_property_readonly("scores", PerGraspField(&pipeline::GraspResult::score))
+      .def_property_readonly("widths", PerGraspField(&pipeline::GraspResult::width_m))
+      .def_property_readonly("ranks", PerGraspField(&pipeline::GraspResult::rank))
+      .def_property_readonly("objects", PerGraspField(&pipeline::GraspResult::object))
+      .def_property_readonly("candidate_indices", PerGraspField(&pipeline::GraspResult::candidate_index))
       .def_property_readonly("statuses",
                              [](const PyResult& r) {
                                std::vector<std::string> s;

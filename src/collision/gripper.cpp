@@ -40,6 +40,28 @@ void CheckUnit(const Eigen::Vector3d& v, const std::string& field) {
   if (std::abs(v.norm() - 1.0) > 1e-6) Fail(field + " must be a unit vector");
 }
 
+template <typename T>
+using PresetMap = std::map<std::string, T, std::less<>>;
+
+template <typename T>
+std::vector<std::string> NamesOf(const PresetMap<T>& presets) {
+  std::vector<std::string> names;
+  for (const auto& kv : presets) names.push_back(kv.first);
+  return names;
+}
+
+// The preset `name` of `presets`; an unknown name lists the known ones.
+template <typename T>
+const T& FindPreset(const PresetMap<T>& presets, std::string_view name, const char* kind) {
+  auto it = presets.find(name);
+  if (it == presets.end()) {
+    std::string known;
+    for (const std::string& n : NamesOf(presets)) known += (known.empty() ? "" : ", ") + n;
+    Fail("unknown " + std::string(kind) + " preset '" + std::string(name) + "' (known: " + known + ")");
+  }
+  return it->second;
+}
+
 Eigen::Matrix3d RotX(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix(); }
 
 OrientedBox MakeBox(const Eigen::Vector3d& center, const Eigen::Vector3d& size,
@@ -97,6 +119,7 @@ ParallelJawGripper MakeFrankaPanda() {
 ParallelJawGripper MakeRobotiq2f85() {
   ParallelJawGripper g;
   g.name = "robotiq_2f85";
+  g.palm_boxes = {BoxFromCorners({-0.0375, -0.073, -0.150}, {0.0375, 0.073, -0.060})};
   g.max_opening_m = 0.085;
   g.min_opening_m = 0.0;
   g.pad_width_m = 0.022;
@@ -104,12 +127,11 @@ ParallelJawGripper MakeRobotiq2f85() {
   g.pad_center_z_m = 0.0;
   g.finger_thickness_m = 0.012;
   g.finger_length_m = 0.060;
-  g.palm_boxes = {BoxFromCorners({-0.0375, -0.073, -0.150}, {0.0375, 0.073, -0.060})};
   return g;
 }
 
-const std::map<std::string, ParallelJawGripper, std::less<>>& Presets() {
-  static const auto* presets = new std::map<std::string, ParallelJawGripper, std::less<>>{
+const PresetMap<ParallelJawGripper>& Presets() {
+  static const auto* presets = new PresetMap<ParallelJawGripper>{
       {"franka_panda", MakeFrankaPanda()},
       {"robotiq_2f85", MakeRobotiq2f85()},
   };
@@ -186,22 +208,9 @@ std::vector<OrientedBox> GripperBoxes(const ParallelJawGripper& gripper, const E
   return out;
 }
 
-const ParallelJawGripper& GripperPreset(std::string_view name) {
-  const auto& presets = Presets();
-  auto it = presets.find(name);
-  if (it == presets.end()) {
-    std::string known;
-    for (const auto& kv : presets) known += (known.empty() ? "" : ", ") + kv.first;
-    Fail("unknown gripper preset '" + std::string(name) + "' (known: " + known + ")");
-  }
-  return it->second;
-}
+const ParallelJawGripper& GripperPreset(std::string_view name) { return FindPreset(Presets(), name, "gripper"); }
 
-std::vector<std::string> PresetNames() {
-  std::vector<std::string> names;
-  for (const auto& kv : Presets()) names.push_back(kv.first);
-  return names;
-}
+std::vector<std::string> PresetNames() { return NamesOf(Presets()); }
 
 void MultiFingerHand::Validate() const {
   if (fingertips.size() < 2) Fail("fingertips must hold at least 2 fingertips");
@@ -326,8 +335,8 @@ MultiFingerHand MakeRobotiq3Finger(Robotiq3FingerMode mode) {
   return h;
 }
 
-const std::map<std::string, MultiFingerHand, std::less<>>& HandPresets() {
-  static const auto* presets = new std::map<std::string, MultiFingerHand, std::less<>>{
+const PresetMap<MultiFingerHand>& HandPresets() {
+  static const auto* presets = new PresetMap<MultiFingerHand>{
       {"robotiq_3f_basic", MakeRobotiq3Finger(Robotiq3FingerMode::kBasic)},
       {"robotiq_3f_wide", MakeRobotiq3Finger(Robotiq3FingerMode::kWide)},
       {"circular_3finger", [] {
@@ -362,21 +371,8 @@ std::vector<OrientedBox> HandBoxes(const MultiFingerHand& hand, const Eigen::Iso
 
 MultiFingerHand Robotiq3FingerHand(Robotiq3FingerMode mode) { return MakeRobotiq3Finger(mode); }
 
-const MultiFingerHand& HandPreset(std::string_view name) {
-  const auto& presets = HandPresets();
-  auto it = presets.find(name);
-  if (it == presets.end()) {
-    std::string known;
-    for (const auto& kv : presets) known += (known.empty() ? "" : ", ") + kv.first;
-    Fail("unknown hand preset '" + std::string(name) + "' (known: " + known + ")");
-  }
-  return it->second;
-}
+const MultiFingerHand& HandPreset(std::string_view name) { return FindPreset(HandPresets(), name, "hand"); }
 
-std::vector<std::string> HandPresetNames() {
-  std::vector<std::string> names;
-  for (const auto& kv : HandPresets()) names.push_back(kv.first);
-  return names;
-}
+std::vector<std::string> HandPresetNames() { return NamesOf(HandPresets()); }
 
 }  // namespace graspeval::collision

@@ -449,20 +449,44 @@ socp::Result MetricsWorkspace::Solve(int key_metric, const ContactModel& model, 
 }
 
 // ---------------------------------------------------------------------------
+// The variables of the grasp SOCPs: k wrench coordinates per contact, contact
+// by contact, then one scalar last (the required force's bound s, the force
+// closure margin t).
+
+namespace {
+
+struct ForceVariables {
+  explicit ForceVariables(const GraspInput& grasp)
+      : k(grasp.model.NumWrenchCoordinates()),
+        nc(static_cast<int>(grasp.contacts.size())),
+        n(k * nc + 1),
+        last(n - 1),
+        normal(NormalIndex(grasp.model.type)) {}
+  /// A problem over these variables with objective `sign` times the last one.
+  socp::Problem Minimizing(double sign) const {
+    socp::Problem p;
+    p.c = Eigen::VectorXd::Zero(n);
+    p.c[last] = sign;
+    return p;
+  }
+  int k;       // wrench coordinates per contact
+  int nc;      // contacts
+  int n;       // variables
+  int last;    // the scalar's index
+  int normal;  // the normal force's index within a contact's block
+};
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
 // Required force.
 
 namespace {
 
 socp::Problem BuildRequiredForceProblem(const GraspInput& grasp, const ExternalWrench& wrench) {
-  const int k = grasp.model.NumWrenchCoordinates();
-  const int nc = static_cast<int>(grasp.contacts.size());
-  const int n = k * nc + 1;
-  const int s = n - 1;
-  const int in = NormalIndex(grasp.model.type);
-
-  socp::Problem p;
-  p.c = Eigen::VectorXd::Zero(n);
-  p.c[s] = 1.0;
+  const ForceVariables v(grasp);
+  const int k = v.k, nc = v.nc, n = v.n, s = v.last, in = v.normal;
+  socp::Problem p = v.Minimizing(1.0);  // min s
   std::vector<Triplet> a;
   AppendDense(GraspMatrix(grasp.contacts, grasp.model.type, grasp.center), 0, &a);
   p.A = FromTriplets(6, n, a);
@@ -574,15 +598,9 @@ RequiredForceResult EvaluateRequiredForce(const GraspInput& grasp, const Externa
 namespace {
 
 socp::Problem BuildForceClosureProblem(const GraspInput& grasp) {
-  const int k = grasp.model.NumWrenchCoordinates();
-  const int nc = static_cast<int>(grasp.contacts.size());
-  const int n = k * nc + 1;
-  const int t = n - 1;
-  const int in = NormalIndex(grasp.model.type);
-
-  socp::Problem p;
-  p.c = Eigen::VectorXd::Zero(n);
-  p.c[t] = -1.0;
+  const ForceVariables v(grasp);
+  const int k = v.k, nc = v.nc, n = v.n, t = v.last, in = v.normal;
+  socp::Problem p = v.Minimizing(-1.0);  // max t
   std::vector<Triplet> a;
   AppendDense(GraspMatrix(grasp.contacts, grasp.model.type, grasp.center,
                           grasp.TorqueReferenceLength()),

@@ -132,43 +132,35 @@ int SparseLdl::Factor(const std::vector<double>& values, const std::vector<int8_
   return bumped;
 }
 
-void SparseLdl::Solve(double* x) const {
-  // After Factor(), column j of L holds lp_[j + 1] - lp_[j] entries.
-  const int* lp = lp_.data();
-  const int* li = li_.data();
-  const double* lx = lx_.data();
-  const double* dinv = dinv_.data();
-  for (int j = 0; j < n_; ++j) {
-    const double xj = x[j];
-    for (int p = lp[j]; p < lp[j + 1]; ++p) x[li[p]] -= lx[p] * xj;
+namespace {
+
+// Solves L D L' v = b in place over v (b on entry): T is double, or a lane
+// vector of right-hand sides that every entry of L updates at once. After
+// Factor(), column j of L holds lp[j + 1] - lp[j] entries.
+template <typename T>
+void SolveInPlace(int n, const int* lp, const int* li, const double* lx, const double* dinv, T* v) {
+  for (int j = 0; j < n; ++j) {
+    const T vj = v[j];
+    for (int p = lp[j]; p < lp[j + 1]; ++p) v[li[p]] -= lx[p] * vj;
   }
-  for (int j = 0; j < n_; ++j) x[j] *= dinv[j];
-  for (int j = n_ - 1; j >= 0; --j) {
-    double xj = x[j];
-    for (int p = lp[j]; p < lp[j + 1]; ++p) xj -= lx[p] * x[li[p]];
-    x[j] = xj;
+  for (int j = 0; j < n; ++j) v[j] *= dinv[j];
+  for (int j = n - 1; j >= 0; --j) {
+    T vj = v[j];
+    for (int p = lp[j]; p < lp[j + 1]; ++p) vj -= lx[p] * v[li[p]];
+    v[j] = vj;
   }
 }
+
+}  // namespace
+
+void SparseLdl::Solve(double* x) const { SolveInPlace(n_, lp_.data(), li_.data(), lx_.data(), dinv_.data(), x); }
 
 void SparseLdl::Solve2(double* x, double* y) const {
   // The two right-hand sides are interleaved, so that every entry of L
   // updates both with one two-lane multiply-subtract.
-  const int* lp = lp_.data();
-  const int* li = li_.data();
-  const double* lx = lx_.data();
-  const double* dinv = dinv_.data();
   Pair* xy = xy_.data();
   for (int j = 0; j < n_; ++j) xy[j] = Pair{x[j], y[j]};
-  for (int j = 0; j < n_; ++j) {
-    const Pair v = xy[j];
-    for (int p = lp[j]; p < lp[j + 1]; ++p) xy[li[p]] -= lx[p] * v;
-  }
-  for (int j = 0; j < n_; ++j) xy[j] *= dinv[j];
-  for (int j = n_ - 1; j >= 0; --j) {
-    Pair v = xy[j];
-    for (int p = lp[j]; p < lp[j + 1]; ++p) v -= lx[p] * xy[li[p]];
-    xy[j] = v;
-  }
+  SolveInPlace(n_, lp_.data(), li_.data(), lx_.data(), dinv_.data(), xy);
   for (int j = 0; j < n_; ++j) {
     x[j] = xy[j][0];
     y[j] = xy[j][1];

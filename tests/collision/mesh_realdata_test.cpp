@@ -4,6 +4,7 @@
 #include "graspeval/collision/geometry.hpp"
 #include "graspeval/perception/io.hpp"
 
+#include "primitives.hpp"
 #include "test_util.hpp"
 
 #include <gtest/gtest.h>
@@ -83,18 +84,7 @@ TEST(CollisionMeshRealdata, SoupCanInsideTestAndBuriedGripper) {
   EXPECT_FALSE(scene.ContainsPoint(mid + Eigen::Vector3d(0.0, 0.0, -0.06)));
   // A small gripper (the finger pads and palm well inside the can's radius)
   // buried at the can's centre touches no triangle but is in collision.
-  ParallelJawGripper g;
-  g.name = "small";
-  g.max_opening_m = 0.02;
-  g.min_opening_m = 0.0;
-  g.pad_width_m = 0.01;
-  g.pad_height_m = 0.01;
-  g.finger_thickness_m = 0.004;
-  g.finger_length_m = 0.02;
-  OrientedBox palm;
-  palm.center = Eigen::Vector3d(0, 0, -0.02);
-  palm.half_extents = Eigen::Vector3d(0.008, 0.015, 0.005);
-  g.palm_boxes = {palm};
+  const ParallelJawGripper g = test::ScaledGripper(test::TestGripper(), 0.25);
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = mid;
   GeometryWorkspace ws;

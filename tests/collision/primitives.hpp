@@ -22,8 +22,7 @@ inline ParallelJawGripper TestGripper() {
   g.name = "test";
   g.max_opening_m = 0.08;
   g.min_opening_m = 0.01;
-  g.pad_width_m = 0.02;
-  g.pad_height_m = 0.02;
+  g.pad_width_m = g.pad_height_m = 0.02;
   g.pad_center_z_m = 0.0;
   g.finger_thickness_m = 0.01;
   g.finger_length_m = 0.08;
@@ -31,6 +30,19 @@ inline ParallelJawGripper TestGripper() {
   palm.center = Eigen::Vector3d(0, 0, -0.08);
   palm.half_extents = Eigen::Vector3d(0.02, 0.06, 0.01);
   g.palm_boxes = {palm};
+  return g;
+}
+
+/// `g` with every length multiplied by `s` > 0 (openings, pads, fingers, boxes).
+inline ParallelJawGripper ScaledGripper(ParallelJawGripper g, double s) {
+  for (double* v : {&g.max_opening_m, &g.min_opening_m, &g.pad_width_m, &g.pad_height_m, &g.pad_center_z_m,
+                    &g.finger_thickness_m, &g.finger_length_m})
+    *v *= s;
+  for (auto* boxes : {&g.finger_extra_boxes, &g.palm_boxes})
+    for (OrientedBox& b : *boxes) {
+      b.center *= s;
+      b.half_extents *= s;
+    }
   return g;
 }
 

@@ -25,6 +25,33 @@ std::string Bytes(const void* p, std::size_t n) {
   return std::string(static_cast<const char*>(p), n);
 }
 
+// Writes `text` to a temporary file `name` and reads it back as a cloud (the
+// format from the name's extension).
+Cloud ReadCloudText(const std::string& name, const std::string& text) {
+  const std::string path = TmpPath(name);
+  WriteFile(path, text);
+  return ReadCloud(path);
+}
+
+// A PCD header of `n` points with the given FIELDS, SIZE and TYPE (COUNT 1
+// each) and DATA `data`.
+std::string PcdHeader(const std::string& fields, const std::string& sizes, const std::string& types, int n,
+                      const std::string& data) {
+  std::string count = "1";
+  for (char ch : fields)
+    if (ch == ' ') count += " 1";
+  const std::string np = std::to_string(n);
+  return "VERSION 0.7\nFIELDS " + fields + "\nSIZE " + sizes + "\nTYPE " + types + "\nCOUNT " + count +
+         "\nWIDTH " + np + "\nHEIGHT 1\nPOINTS " + np + "\nDATA " + data + "\n";
+}
+
+// An ASCII PLY header of `n` vertices with float x, y, z and then `extra`
+// property lines.
+std::string PlyHeader(int n, const std::string& extra) {
+  return "ply\nformat ascii 1.0\nelement vertex " + std::to_string(n) +
+         "\nproperty float x\nproperty float y\nproperty float z\n" + extra + "end_header\n";
+}
+
 void ExpectColor(const Cloud& c, Eigen::Index i, int r, int g, int b) {
   ASSERT_TRUE(c.has_colors());
   EXPECT_EQ(int(c.colors(0, i)), r) << "point " << i;
@@ -35,16 +62,12 @@ void ExpectColor(const Cloud& c, Eigen::Index i, int r, int g, int b) {
 TEST(PcdColors, AsciiPackedFloatRgb) {
   // PCL's PointXYZRGB: rgb is a float whose bits are 0x00RRGGBB.
   char line[160];
-  std::string text =
-      "VERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\nWIDTH 2\nHEIGHT "
-      "1\nPOINTS 2\nDATA ascii\n";
+  std::string text = PcdHeader("x y z rgb", "4 4 4 4", "F F F F", 2, "ascii");
   std::snprintf(line, sizeof line, "0.1 0.2 0.5 %.9g\n", double(PackedAsFloat(0x00ff8040u)));
   text += line;
   std::snprintf(line, sizeof line, "0.3 0.2 0.5 %.9g\n", double(PackedAsFloat(0x000a141eu)));
   text += line;
-  const std::string path = TmpPath("rgb_ascii.pcd");
-  WriteFile(path, text);
-  const Cloud c = ReadPcd(path);
+  const Cloud c = ReadCloudText("rgb_ascii.pcd", text);
   ASSERT_EQ(c.size(), 2);
   ExpectColor(c, 0, 255, 128, 64);
   ExpectColor(c, 1, 10, 20, 30);
@@ -54,19 +77,14 @@ TEST(PcdColors, AsciiPackedFloatRgb) {
 TEST(PcdColors, BinaryRgbaUintWithAlphaAndOtherFields) {
   // rgba as an unsigned integer 0xAARRGGBB with alpha 255 (a NaN pattern as a
   // float): the bits are read as they are, whatever the alpha.
-  std::string text =
-      "VERSION 0.7\nFIELDS x y z rgba label\nSIZE 4 4 4 4 2\nTYPE F F F U U\nCOUNT 1 1 1 1 "
-      "1\nWIDTH 3\nHEIGHT 1\n"
-      "POINTS 3\nDATA binary\n";
+  std::string text = PcdHeader("x y z rgba label", "4 4 4 4 2", "F F F U U", 3, "binary");
   const std::uint32_t colors[3] = {0xff112233u, 0x80fefdfcu, 0x00000000u};
   for (int i = 0; i < 3; ++i) {
     const float xyz[3] = {0.01f * i, 0.0f, 0.4f};
     const std::uint16_t label = 7;
     text += Bytes(xyz, 12) + Bytes(&colors[i], 4) + Bytes(&label, 2);
   }
-  const std::string path = TmpPath("rgba_binary.pcd");
-  WriteFile(path, text);
-  const Cloud c = ReadPcd(path);
+  const Cloud c = ReadCloudText("rgba_binary.pcd", text);
   ASSERT_EQ(c.size(), 3);
   ExpectColor(c, 0, 0x11, 0x22, 0x33);
   ExpectColor(c, 1, 0xfe, 0xfd, 0xfc);
@@ -93,14 +111,8 @@ TEST(PcdColors, BinaryCompressedFloatRgbWithNanAlphaPattern) {
     lzf += raw.substr(k, len);
   }
   const std::uint32_t sizes[2] = {std::uint32_t(lzf.size()), std::uint32_t(raw.size())};
-  const std::string text =
-      "VERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\nWIDTH 4\nHEIGHT "
-      "1\nPOINTS 4\n"
-      "DATA binary_compressed\n" +
-      Bytes(sizes, 8) + lzf;
-  const std::string path = TmpPath("rgb_compressed.pcd");
-  WriteFile(path, text);
-  const Cloud c = ReadPcd(path);
+  const std::string text = PcdHeader("x y z rgb", "4 4 4 4", "F F F F", n, "binary_compressed") + Bytes(sizes, 8) + lzf;
+  const Cloud c = ReadCloudText("rgb_compressed.pcd", text);
   ASSERT_EQ(c.size(), n);
   ExpectColor(c, 0, 0x00, 0x80, 0xff);
   ExpectColor(c, 1, 0x10, 0x20, 0x30);
@@ -110,41 +122,25 @@ TEST(PcdColors, BinaryCompressedFloatRgbWithNanAlphaPattern) {
 
 TEST(PcdColors, NoColourFieldLeavesColorsEmptyAndBadFieldIsAnError) {
   const std::string path = TmpPath("no_rgb.pcd");
-  WriteFile(path,
-            "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT "
-            "1\nPOINTS 1\nDATA ascii\n1 2 3\n");
-  const Cloud c = ReadPcd(path);
+  const Cloud c = ReadCloudText("no_rgb.pcd", PcdHeader("x y z", "4 4 4", "F F F", 1, "ascii") + "1 2 3\n");
   EXPECT_FALSE(c.has_colors());
   EXPECT_EQ(c.colors.cols(), 0);
-  WriteFile(path,
-            "VERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 2\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH "
-            "1\nHEIGHT 1\nPOINTS 1\n"
-            "DATA ascii\n1 2 3 4\n");
+  WriteFile(path, PcdHeader("x y z rgb", "4 4 4 2", "F F F U", 1, "ascii") + "1 2 3 4\n");
   try {
     ReadPcd(path);
     FAIL() << "a 2-byte rgb field is not a packed colour";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("rgb"), std::string::npos) << e.what();
   }
-  WriteFile(path,
-            "VERSION 0.7\nFIELDS x y z rgba\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH "
-            "1\nHEIGHT 1\nPOINTS 1\n"
-            "DATA ascii\n1 2 3 -5\n");
-  EXPECT_THROW(ReadPcd(path), std::invalid_argument);
+  EXPECT_THROW(ReadCloudText("no_rgb.pcd", PcdHeader("x y z rgba", "4 4 4 4", "F F F U", 1, "ascii") + "1 2 3 -5\n"),
+               std::invalid_argument);
   // A signed field (some tools write rgb as I), and a field that is 0 on every
   // point, a placeholder: no colours.
-  WriteFile(path,
-            "VERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F I\nCOUNT 1 1 1 1\nWIDTH "
-            "2\nHEIGHT 1\nPOINTS 2\n"
-            "DATA ascii\n1 2 3 65280\n1 2 4 -16777216\n");
-  const Cloud s = ReadPcd(path);
+  const std::string signed_rgb = PcdHeader("x y z rgb", "4 4 4 4", "F F F I", 2, "ascii");
+  const Cloud s = ReadCloudText("no_rgb.pcd", signed_rgb + "1 2 3 65280\n1 2 4 -16777216\n");
   ExpectColor(s, 0, 0, 255, 0);
   ExpectColor(s, 1, 0, 0, 0);
-  WriteFile(path,
-            "VERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F I\nCOUNT 1 1 1 1\nWIDTH "
-            "2\nHEIGHT 1\nPOINTS 2\n"
-            "DATA ascii\n1 2 3 0\n1 2 4 0\n");
-  EXPECT_FALSE(ReadPcd(path).has_colors());
+  EXPECT_FALSE(ReadCloudText("no_rgb.pcd", signed_rgb + "1 2 3 0\n1 2 4 0\n").has_colors());
 }
 
 TEST(PlyColors, BinaryRoundTripIsExact) {
@@ -164,30 +160,17 @@ TEST(PlyColors, BinaryRoundTripIsExact) {
 }
 
 TEST(PlyColors, AsciiIntegerAndFloatChannels) {
-  const std::string path = TmpPath("colors_ascii.ply");
-  WriteFile(path,
-            "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty "
-            "float z\n"
-            "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar "
-            "alpha\nend_header\n"
-            "0 0 1 250 10 0 255\n1 0 1 0 128 255 255\n");
-  Cloud c = ReadPlyCloud(path);
+  const std::string name = "colors_ascii.ply";
+  const std::string rgba = "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n";
+  Cloud c = ReadCloudText(name, PlyHeader(2, rgba) + "0 0 1 250 10 0 255\n1 0 1 0 128 255 255\n");
   ASSERT_EQ(c.size(), 2);
   ExpectColor(c, 0, 250, 10, 0);
   ExpectColor(c, 1, 0, 128, 255);
-  WriteFile(path,
-            "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty "
-            "float z\n"
-            "property float red\nproperty float green\nproperty float blue\nend_header\n0 0 1 1.0 "
-            "0.5 0\n");
-  c = ReadPlyCloud(path);
+  const std::string rgb_float = "property float red\nproperty float green\nproperty float blue\n";
+  c = ReadCloudText(name, PlyHeader(1, rgb_float) + "0 0 1 1.0 0.5 0\n");
   ExpectColor(c, 0, 255, 128, 0);
   // Only some channels: no colours.
-  WriteFile(path,
-            "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty "
-            "float z\n"
-            "property uchar red\nend_header\n0 0 1 9\n");
-  EXPECT_FALSE(ReadPlyCloud(path).has_colors());
+  EXPECT_FALSE(ReadCloudText(name, PlyHeader(1, "property uchar red\n") + "0 0 1 9\n").has_colors());
 }
 
 TEST(CloudColors, ExtractIndicesAndVoxelDownsampleCarryThem) {

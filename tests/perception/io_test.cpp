@@ -32,6 +32,12 @@ Cloud RandomCloud(int n, bool normals, unsigned seed = 1) {
   return c;
 }
 
+// Writes `text` to `path` and reads it back as a mesh.
+Mesh ReadMeshText(const std::string& path, const std::string& text) {
+  WriteFile(path, text);
+  return ReadMesh(path);
+}
+
 void ExpectSameCloud(const Cloud& a, const Cloud& b, double tol) {
   ASSERT_EQ(a.size(), b.size());
   for (Eigen::Index i = 0; i < a.size(); ++i) {
@@ -128,10 +134,9 @@ TEST(Ply, RoundTripWithNormalsAndColors) {
 
 TEST(Ply, AsciiAndBigEndianMeshes) {
   const std::string a = TmpPath("quad.ply");
-  WriteFile(a, "ply\nformat ascii 1.0\ncomment x\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
-               "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
-               "0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n");
-  const Mesh m = ReadMesh(a);
+  const Mesh m = ReadMeshText(a, "ply\nformat ascii 1.0\ncomment x\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+                               "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                               "0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n");
   EXPECT_EQ(m.num_vertices(), 4);
   ASSERT_EQ(m.num_triangles(), 2);
   EXPECT_EQ(m.triangles(2, 1), 3);
@@ -167,9 +172,8 @@ TEST(Text, XyzCommentsBlankLinesAndErrors) {
 
 TEST(Obj, PolygonsNegativeIndicesAndSlashForms) {
   const std::string p = TmpPath("m.obj");
-  WriteFile(p, "# obj\nmtllib x.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n"
-               "g a\nf 1/1/1 2/1/1 3/1/1 4/1/1\nf -4//1 -2//1 -1//1\n");
-  const Mesh m = ReadMesh(p);
+  const Mesh m = ReadMeshText(p, "# obj\nmtllib x.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n"
+                               "g a\nf 1/1/1 2/1/1 3/1/1 4/1/1\nf -4//1 -2//1 -1//1\n");
   EXPECT_EQ(m.num_vertices(), 4);
   ASSERT_EQ(m.num_triangles(), 3);
   EXPECT_EQ(m.triangles.col(2), Eigen::Vector3i(0, 2, 3));
@@ -184,9 +188,8 @@ TEST(Obj, PolygonsNegativeIndicesAndSlashForms) {
 
 TEST(Stl, AsciiAndBinaryWelded) {
   const std::string a = TmpPath("t.stl");
-  WriteFile(a, "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n"
-               "facet normal 0 0 1\nouter loop\nvertex 1 0 0\nvertex 1 1 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n");
-  const Mesh m = ReadMesh(a);
+  const Mesh m = ReadMeshText(a, "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n"
+                               "facet normal 0 0 1\nouter loop\nvertex 1 0 0\nvertex 1 1 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n");
   EXPECT_EQ(m.num_triangles(), 2);
   EXPECT_EQ(m.num_vertices(), 4);
   std::string bin(80, ' ');

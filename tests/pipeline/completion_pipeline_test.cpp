@@ -18,6 +18,7 @@
 #include "graspeval/pipeline/pictures.hpp"
 #include "graspeval/pipeline/prepare.hpp"
 #include "graspeval/pipeline/scenes.hpp"
+#include "pipeline_test_util.hpp"
 #include "test_util.hpp"
 
 namespace graspeval::test {
@@ -26,13 +27,7 @@ namespace {
 // One Kinect-like camera 0.6 m from the object, 35 degrees above the table.
 pipeline::SceneOptions OneView(double noise_m = 0.0) {
   pipeline::SceneOptions s;
-  pipeline::SceneCamera cam;
-  cam.eye_W = Eigen::Vector3d(0.15, -0.47, 0.4);
-  cam.target_W = Eigen::Vector3d(0.0, 0.0, 0.05);
-  cam.width_px = 640;
-  cam.height_px = 480;
-  cam.focal_px = 525.0;
-  s.views = {cam};
+  s.views = {KinectCamera({0.15, -0.47, 0.4}, {0.0, 0.0, 0.05})};
   s.organized = true;
   s.depth_noise_m = noise_m;
   return s;

@@ -10,6 +10,12 @@
 
 namespace graspeval::test {
 
+/// A Kinect-like camera (640 x 480 pixels, 525 px focal length) at eye_W
+/// looking at target_W.
+inline pipeline::SceneCamera KinectCamera(const Eigen::Vector3d& eye_W, const Eigen::Vector3d& target_W) {
+  return pipeline::SceneCamera{eye_W, target_W, 640, 480, 525.0};
+}
+
 /// The collision scene of a generated scene: its cloud, its known table as the
 /// support plane, no octree.
 inline collision::Scene SceneOf(const pipeline::GeneratedScene& g) {

@@ -47,6 +47,13 @@ class RobustBox : public ::testing::Test {
     scene_ = nullptr;
   }
   static const GeneratedScene& scene() { return *scene_; }
+  /// Ranking of `samples` candidates keeping the `top_k` best.
+  static RankOptions Ranking(int samples, int top_k) {
+    RankOptions rank;
+    rank.sampling.num_samples = samples;
+    rank.top_k = top_k;
+    return rank;
+  }
   static GeneratedScene* scene_;
 };
 GeneratedScene* RobustBox::scene_ = nullptr;
@@ -168,9 +175,7 @@ TEST_F(RobustBox, CentredGraspHoldsMoreOftenThanOffCentre) {
 }
 
 TEST_F(RobustBox, SameResultForOneAndTwoThreads) {
-  RankOptions rank;
-  rank.sampling.num_samples = 120;
-  rank.top_k = 6;
+  const RankOptions rank = Ranking(120, 6);
   RobustOptions o;
   o.samples = 24;
   o.normal_sigma_rad = 0.02;
@@ -198,9 +203,7 @@ TEST_F(RobustBox, SameResultForOneAndTwoThreads) {
 
 TEST_F(RobustBox, RankByRobustOrdersByHoldProbability) {
   const Evaluator ev = MakeEvaluator(scene());
-  RankOptions rank;
-  rank.sampling.num_samples = 150;
-  rank.top_k = 5;
+  const RankOptions rank = Ranking(150, 5);
   RobustOptions o;
   o.samples = 32;
   o.pose_sigma_m = 0.01;

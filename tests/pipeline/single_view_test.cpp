@@ -15,6 +15,7 @@
 #include "graspeval/pipeline/evaluator.hpp"
 #include "graspeval/pipeline/prepare.hpp"
 #include "graspeval/pipeline/scenes.hpp"
+#include "pipeline_test_util.hpp"
 
 namespace graspeval::test {
 namespace {
@@ -22,21 +23,13 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 // A Kinect-like camera 0.6 m from a can, 30 degrees above the table.
-pipeline::SceneCamera KinectCamera() {
-  pipeline::SceneCamera cam;
-  cam.eye_W = Eigen::Vector3d(0.0, -0.52, 0.36);
-  cam.target_W = Eigen::Vector3d(0.0, 0.0, 0.06);
-  cam.width_px = 640;
-  cam.height_px = 480;
-  cam.focal_px = 525.0;
-  return cam;
-}
+pipeline::SceneCamera CanCamera() { return KinectCamera({0.0, -0.52, 0.36}, {0.0, 0.0, 0.06}); }
 
 pipeline::GeneratedScene Can(bool organized, double noise_m = 0.0) {
   pipeline::CylinderOnTableOptions o;
   o.radius_m = 0.0365;  // 7.3 cm across: fits the Franka hand's 8 cm stroke
   o.height_m = 0.12;
-  o.scene.views = {KinectCamera()};
+  o.scene.views = {CanCamera()};
   o.scene.organized = organized;
   o.scene.depth_noise_m = noise_m;
   return pipeline::MakeCylinderOnTable(o);
@@ -155,7 +148,7 @@ TEST(SilhouetteNormals, UnorganizedBoxKeepsItsFaceNormals) {
   pipeline::BoxOnTableOptions o;
   o.half_extents_m = Eigen::Vector3d(0.03, 0.075, 0.05);
   o.yaw_rad = 0.5;
-  o.scene.views = {KinectCamera()};
+  o.scene.views = {CanCamera()};
   const pipeline::GeneratedScene g = pipeline::MakeBoxOnTable(o);
   Eigen::Matrix3Xd truth;
   Cloud box = perception::WithNormals(Segmented(g, &truth));

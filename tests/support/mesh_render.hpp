@@ -18,19 +18,15 @@
 
 #include "graspeval/cloud.hpp"
 #include "graspeval/mesh.hpp"
+#include "graspeval/perception/depth.hpp"
 
 namespace graspeval::test {
 
-/// Pinhole intrinsics, pixels. The defaults are the Kinect's (640 x 480,
-/// fx = fy = 525, principal point at the image centre). Pixel (u, v) has its
-/// centre at column u, row v: x/z = (u - cx) / fx.
-struct Intrinsics {
-  int width = 640;
-  int height = 480;
-  double fx = 525.0;
-  double fy = 525.0;
-  double cx = 319.5;
-  double cy = 239.5;
+/// Pinhole intrinsics, pixels: the library's, with the Kinect's as defaults
+/// (640 x 480, fx = fy = 525, principal point at the image centre). Pixel
+/// (u, v) has its centre at column u, row v: x/z = (u - cx) / fx.
+struct Intrinsics : perception::CameraIntrinsics {
+  Intrinsics() : perception::CameraIntrinsics{640, 480, 525.0, 525.0, 319.5, 239.5, 1e-3} {}
   /// The unit-z ray direction through pixel (u, v) in {C}: ((u - cx)/fx, (v - cy)/fy, 1).
   Eigen::Vector3d Ray(double u, double v) const { return {(u - cx) / fx, (v - cy) / fy, 1.0}; }
 };

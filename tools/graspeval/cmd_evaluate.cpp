@@ -11,12 +11,11 @@ namespace graspeval::cli {
 
 Runner AddEvaluateCommand(CLI::App& root) {
   CLI::App* sub = root.add_subcommand("evaluate", "Evaluate given grasp poses on a cloud, depth image or mesh");
-  sub->footer(
-      "--grasps FILE.json: {\"grasps\": [{\"pose\": [[...4], [...4], [...4], [0, 0, 0, 1]], ...}]}, the grasp\n"
-      "objects of the rank output (pose X_BG required, row-major), or FILE.npy: graspnetAPI grasp rows\n"
-      "[score, width, height, depth, R (9), t (3), object_id] in graspnetAPI's gripper frame (converted to X_BG:\n"
-      "see the README). Without --top every given pose is written, in the given order, with its status (rank on\n"
-      "those that hold); with --top K only the K best, and the rejected ones with --keep-rejected.");
+  sub->footer(R"(--grasps FILE.json: {"grasps": [{"pose": [[...4], [...4], [...4], [0, 0, 0, 1]], ...}]}, the grasp
+objects of the rank output (pose X_BG required, row-major), or FILE.npy: graspnetAPI grasp rows
+[score, width, height, depth, R (9), t (3), object_id] in graspnetAPI's gripper frame (converted to X_BG:
+see the README). Without --top every given pose is written, in the given order, with its status (rank on
+those that hold); with --top K only the K best, and the rejected ones with --keep-rejected.)");
   auto f = std::make_shared<PipelineFlags>();
   auto grasps = std::make_shared<std::string>();
   AddPipelineFlags(sub, f.get(), false);

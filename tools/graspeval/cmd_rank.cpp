@@ -32,11 +32,10 @@ int RunBatch(const RankFlags& f) {
 
 Runner AddRankCommand(CLI::App& root) {
   CLI::App* sub = root.add_subcommand("rank", "Sample grasp candidates, evaluate and rank them");
-  sub->footer(
-      "Exactly one input: --cloud, --depth with --intrinsics, --mesh, --scene or --batch MANIFEST (one input a\n"
-      "line: PATH, 'cloud PATH', 'mesh PATH', 'depth PATH INTRINSICS' or 'scene NAME'; -o is then a folder).\n"
-      "Score of a grasp that holds: 0.75 / (1 + f_max / (m g)) + 0.25 * clamp(1 - max contact angle / atan(mu), 0, 1).\n"
-      "Defaults: soft_finger contacts, mu 0.5, gamma 0.003 m; mass 0.5 kg; gravity from the support plane.");
+  sub->footer(R"(Exactly one input: --cloud, --depth with --intrinsics, --mesh, --scene or --batch MANIFEST (one input a
+line: PATH, 'cloud PATH', 'mesh PATH', 'depth PATH INTRINSICS' or 'scene NAME'; -o is then a folder).
+Score of a grasp that holds: 0.75 / (1 + f_max / (m g)) + 0.25 * clamp(1 - max contact angle / atan(mu), 0, 1).
+Defaults: soft_finger contacts, mu 0.5, gamma 0.003 m; mass 0.5 kg; gravity from the support plane.)");
   auto f = std::make_shared<RankFlags>();
   AddRankFlags(sub, f.get());
   return [f]() -> int {

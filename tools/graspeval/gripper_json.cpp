@@ -11,6 +11,9 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace graspeval::cli {
 namespace {
@@ -130,6 +133,28 @@ class Reader {
   std::string file_;
 };
 
+
+// Model field names (prefixes of Validate()'s messages) and the document's
+// names for them.
+using FieldNames = std::vector<std::pair<std::string, std::string>>;
+
+// Runs the model's Validate() and reports its first bad field under the
+// document's name for it.
+template <typename Model>
+void ValidateAsDocument(const Model& model, const FieldNames& names, const Reader& r) {
+  try {
+    model.Validate();
+  } catch (const std::invalid_argument& e) {
+    const std::string msg = e.what();
+    const size_t space = msg.find(' ');
+    std::string field = msg.substr(0, space);
+    for (const auto& [from, to] : names) {
+      if (field.rfind(from, 0) == 0) field = to + field.substr(from.size());
+    }
+    r.Fail(field, msg.substr(space + 1));
+  }
+}
+
 collision::ParallelJawGripper ParseParallel(const json& doc, const Reader& r) {
   r.Object(doc, "", {"type", "name", "max_opening_m", "min_opening_m", "pad", "finger", "palm"});
   collision::ParallelJawGripper g;
@@ -146,23 +171,12 @@ collision::ParallelJawGripper ParseParallel(const json& doc, const Reader& r) {
   g.finger_extra_boxes = r.Boxes(finger, "finger", "extra_boxes", false);
   const json& palm = r.Object(r.Required(doc, "", "palm"), "palm", {"boxes"});
   g.palm_boxes = r.Boxes(palm, "palm", "boxes", true);
-  try {
-    g.Validate();
-  } catch (const std::invalid_argument& e) {
-    // Map the model's field names back onto the document's.
-    std::string msg = e.what();
-    const size_t space = msg.find(' ');
-    std::string field = msg.substr(0, space);
-    static const std::pair<const char*, const char*> kMap[] = {
-        {"pad_width_m", "pad.width_m"},         {"pad_height_m", "pad.height_m"},
-        {"pad_center_z_m", "pad.center_z_m"},   {"finger_thickness_m", "finger.thickness_m"},
-        {"finger_length_m", "finger.length_m"}, {"finger_extra_boxes", "finger.extra_boxes"},
-        {"palm_boxes", "palm.boxes"}};
-    for (const auto& [from, to] : kMap) {
-      if (field.rfind(from, 0) == 0) field = to + field.substr(std::string(from).size());
-    }
-    r.Fail(field, msg.substr(space + 1));
-  }
+  static const FieldNames kNames = {
+      {"pad_width_m", "pad.width_m"},         {"pad_height_m", "pad.height_m"},
+      {"pad_center_z_m", "pad.center_z_m"},   {"finger_thickness_m", "finger.thickness_m"},
+      {"finger_length_m", "finger.length_m"}, {"finger_extra_boxes", "finger.extra_boxes"},
+      {"palm_boxes", "palm.boxes"}};
+  ValidateAsDocument(g, kNames, r);
   return g;
 }
 
@@ -200,15 +214,8 @@ collision::MultiFingerHand ParseMulti(const json& doc, const Reader& r) {
     const json& palm = r.Object(doc["palm"], "palm", {"boxes"});
     h.palm_boxes = r.Boxes(palm, "palm", "boxes", false);
   }
-  try {
-    h.Validate();
-  } catch (const std::invalid_argument& e) {
-    std::string msg = e.what();
-    const size_t space = msg.find(' ');
-    std::string field = msg.substr(0, space);
-    if (field.rfind("palm_boxes", 0) == 0) field = "palm.boxes" + field.substr(10);
-    r.Fail(field, msg.substr(space + 1));
-  }
+  static const FieldNames kNames = {{"palm_boxes", "palm.boxes"}};
+  ValidateAsDocument(h, kNames, r);
   return h;
 }
 
