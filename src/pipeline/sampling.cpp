@@ -1,5 +1,7 @@
 #include "graspeval/pipeline/sampling.hpp"
 
+#include "util/usable_point.hpp"
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -124,17 +126,23 @@ struct AntipodalSampler::Index {
   // point to `viewpoint_B`, radians (pi when unknown); see FacingBound().
   Eigen::Vector3d viewpoint_B = Eigen::Vector3d::Zero();
   double max_facing_angle_rad = M_PI;
-  // Bounds of the occupied cells, per axis (empty index: min > max).
+  // Bounds of the occupied cells, per axis (empty index: min > max), and the
+  // number of cells they span, per axis.
   std::int64_t cell_min[3] = {1, 1, 1}, cell_max[3] = {0, 0, 0};
+  std::uint64_t span[3] = {1, 1, 1};
   // With groups: the indexed points of each group that may be drawn as p (the
   // sorted positions), one list a group; empty without groups.
   std::vector<std::vector<int>> group_members;
 
-  static std::uint64_t Key(std::int64_t x, std::int64_t y, std::int64_t z) {
-    constexpr std::int64_t kOff = 1 << 20;
-    return (static_cast<std::uint64_t>(x + kOff) << 42) |
-           (static_cast<std::uint64_t>(y + kOff) << 21) | static_cast<std::uint64_t>(z + kOff);
+  // The key of a cell within the bounds: its coordinates counted from
+  // cell_min, x slowest and z fastest (so sorting by key sorts by x, y, z).
+  // Unique while span[0] span[1] span[2] < 2^64 (checked at construction).
+  std::uint64_t Key(std::int64_t x, std::int64_t y, std::int64_t z) const {
+    return static_cast<std::uint64_t>(z - cell_min[2]) +
+           span[2] * (static_cast<std::uint64_t>(y - cell_min[1]) +
+                      span[1] * static_cast<std::uint64_t>(x - cell_min[0]));
   }
+  std::int64_t CellCoord(double v) const { return static_cast<std::int64_t>(std::floor(v * inv_cell)); }
   static std::uint64_t Hash(std::uint64_t k) {
     k ^= k >> 33;
     k *= 0xff51afd7ed558ccdull;
@@ -142,9 +150,7 @@ struct AntipodalSampler::Index {
     return k;
   }
   std::uint64_t CellKey(const Eigen::Vector3d& p) const {
-    return Key(static_cast<std::int64_t>(std::floor(p.x() * inv_cell)),
-               static_cast<std::int64_t>(std::floor(p.y() * inv_cell)),
-               static_cast<std::int64_t>(std::floor(p.z() * inv_cell)));
+    return Key(CellCoord(p.x()), CellCoord(p.y()), CellCoord(p.z()));
   }
   // A one-bit-per-entry filter of the occupied cells' hashes, small enough to
   // stay in the first-level cache: most cells a line search meets are empty,
@@ -175,9 +181,6 @@ inline std::int64_t FloorToInt(double v) {
   const std::int64_t i = static_cast<std::int64_t>(v);
   return i - (v < static_cast<double>(i));
 }
-
-// Keeps cell coordinates within the 21-bit key fields for any cell >= 2 mm.
-constexpr double kMaxCoord = 1000.0;
 
 // The largest angle between a unit normal and the direction from its point to
 // the viewpoint, over all indexed points: at most pi/2 when every normal faces
@@ -227,17 +230,37 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals,
   index->viewpoint_B = index_options.viewpoint_B;
   index->inv_cell = 1.0 / (2.0 * index_options.line_radius_m);
   const bool exclude = Excludes(index_options);
-  std::vector<std::pair<std::uint64_t, int>> keyed;
-  keyed.reserve(static_cast<size_t>(points.cols()));
+  std::vector<int> usable;
+  usable.reserve(static_cast<size_t>(points.cols()));
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
   for (Eigen::Index i = 0; i < points.cols(); ++i) {
     const Eigen::Vector3d p = points.col(i), n = normals.col(i);
-    if (!p.allFinite() || !n.allFinite() || n.norm() < 0.5 || p.cwiseAbs().maxCoeff() > kMaxCoord)
-      continue;
+    if (!internal::UsablePoint(p) || !n.allFinite() || n.norm() < 0.5) continue;
     if (exclude &&
         index_options.up_B->dot(p) - index_options.plane_offset_m <= index_options.exclude_below_m)
       continue;
-    keyed.emplace_back(index->CellKey(p), static_cast<int>(i));
+    lo = usable.empty() ? p : lo.cwiseMin(p);
+    hi = usable.empty() ? p : hi.cwiseMax(p);
+    usable.push_back(static_cast<int>(i));
   }
+  if (!usable.empty()) {
+    // Cells of the line search's box size; larger only where the keys would
+    // not be unique (points spread over about 1e9 m on every axis).
+    for (;;) {
+      long double cells = 1.0L;
+      for (int a = 0; a < 3; ++a) {
+        index->cell_min[a] = index->CellCoord(lo[a]);
+        index->cell_max[a] = index->CellCoord(hi[a]);
+        index->span[a] = static_cast<std::uint64_t>(index->cell_max[a] - index->cell_min[a]) + 1;
+        cells *= static_cast<long double>(index->span[a]);
+      }
+      if (cells < 0x1p63L) break;
+      index->inv_cell *= 0.5;
+    }
+  }
+  std::vector<std::pair<std::uint64_t, int>> keyed;
+  keyed.reserve(usable.size());
+  for (const int i : usable) keyed.emplace_back(index->CellKey(points.col(i)), i);
   std::sort(keyed.begin(), keyed.end());
   const size_t m = keyed.size();
   index->position.resize(m);
@@ -251,13 +274,6 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals,
     index->original[k] = i;
     cells += (k == 0 || keyed[k].first != keyed[k - 1].first);
   }
-  for (size_t k = 0; k < m; ++k)
-    for (int a = 0; a < 3; ++a) {
-      const std::int64_t c =
-          static_cast<std::int64_t>(std::floor(index->position[k][a] * index->inv_cell));
-      if (k == 0 || c < index->cell_min[a]) index->cell_min[a] = c;
-      if (k == 0 || c > index->cell_max[a]) index->cell_max[a] = c;
-    }
   index->max_facing_angle_rad = FacingBound(index->position, index->normal, index->viewpoint_B);
   if (groups) {
     int num_groups = 0;
@@ -419,16 +435,20 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options,
         const Eigen::Vector3d c = p - t * n;
         const Eigen::Vector3d lo = (c.array() - half) * x.inv_cell,
                               hi = (c.array() + half) * x.inv_cell;
-        const std::int64_t x0 = FloorToInt(lo.x()), x1 = FloorToInt(hi.x());
-        const std::int64_t y0 = FloorToInt(lo.y()), y1 = FloorToInt(hi.y());
-        const std::int64_t z0 = FloorToInt(lo.z()), z1 = FloorToInt(hi.z());
+        std::int64_t x0 = FloorToInt(lo.x()), x1 = FloorToInt(hi.x());
+        std::int64_t y0 = FloorToInt(lo.y()), y1 = FloorToInt(hi.y());
+        std::int64_t z0 = FloorToInt(lo.z()), z1 = FloorToInt(hi.z());
         if (x0 > x.cell_max[0] || x1 < x.cell_min[0] || y0 > x.cell_max[1] || y1 < x.cell_min[1] ||
             z0 > x.cell_max[2] || z1 < x.cell_min[2])
           break;
+        // Only cells within the bounds have keys (the others are empty).
+        x0 = std::max(x0, x.cell_min[0]), x1 = std::min(x1, x.cell_max[0]);
+        y0 = std::max(y0, x.cell_min[1]), y1 = std::min(y1, x.cell_max[1]);
+        z0 = std::max(z0, x.cell_min[2]), z1 = std::min(z1, x.cell_max[2]);
         auto scan = [&](std::int64_t cx, std::int64_t cy, std::int64_t cz_begin,
                         std::int64_t cz_end) {
           for (std::int64_t cz = cz_begin; cz <= cz_end; ++cz) {
-            const Index::Slot* slot = x.Find(Index::Key(cx, cy, cz));
+            const Index::Slot* slot = x.Find(x.Key(cx, cy, cz));
             if (!slot) continue;
             for (int s = slot->begin; s < slot->end; ++s) {
               const Eigen::Vector3d d = x.position[static_cast<size_t>(s)] - p;

@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <set>
+#include <utility>
 #include <vector>
 
 #include "graspeval/pipeline/contour_normals.hpp"
@@ -147,6 +149,45 @@ TEST(Sampling, EarlyExitOnASingleViewFindsTheSamePairs) {
     EXPECT_GE(u.dot(s.cloud.normals.col(a[i].point_b)), cos_cone - 1e-9);
     EXPECT_GE((q - p).norm(), o.min_width_m);
     EXPECT_LE((q - p).norm(), o.max_width_m + o.line_radius_m);
+  }
+}
+
+// The sampler indexes the points every stage can use (finite, within 1e9 m):
+// a point 5 km away is indexed, one at 2e9 m or NaN is not; points spread
+// over +-9e8 m on every axis coarsen the line search's cells, and the pairs
+// found are still antipodal pairs of the cylinder.
+TEST(Sampling, FarPointsFollowTheUsablePointRule) {
+  const GeneratedScene s = MakeCylinderOnTable();
+  const Eigen::Index n = s.cloud.points.cols();
+  SamplingOptions o;
+  o.num_samples = 40;
+  const int base = AntipodalSampler(s.cloud.points, s.cloud.normals, o).num_indexed();
+  auto with = [&](const std::vector<Eigen::Vector3d>& extra) {
+    Eigen::Matrix3Xd P(3, n + Eigen::Index(extra.size())), N(3, P.cols());
+    P.leftCols(n) = s.cloud.points;
+    N.leftCols(n) = s.cloud.normals;
+    for (size_t k = 0; k < extra.size(); ++k) {
+      P.col(n + Eigen::Index(k)) = extra[k];
+      N.col(n + Eigen::Index(k)) = Eigen::Vector3d::UnitX();
+    }
+    return std::make_pair(P, N);
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto [P1, N1] = with({{5000.0, 0.0, 0.0}, {2e9, 0.0, 0.0}, {nan, 0.0, 0.0}});
+  EXPECT_EQ(AntipodalSampler(P1, N1, o).num_indexed(), base + 1);
+  const auto [P2, N2] = with({{9e8, 9e8, 9e8}, {-9e8, -9e8, -9e8}, {9e8, -9e8, 9e8}});
+  const AntipodalSampler spread(P2, N2, o);
+  EXPECT_EQ(spread.num_indexed(), base + 3);
+  const std::vector<Candidate> c = spread.Sample(o, 3);
+  ASSERT_FALSE(c.empty());
+  const double cos_cone = std::cos(std::atan(o.friction_coefficient));
+  for (const Candidate& g : c) {
+    ASSERT_LT(g.point_a, n);
+    ASSERT_LT(g.point_b, n);
+    const Eigen::Vector3d p = P2.col(g.point_a), q = P2.col(g.point_b);
+    const Eigen::Vector3d u = (q - p).normalized();
+    EXPECT_GE(-u.dot(N2.col(g.point_a)), cos_cone - 1e-9);
+    EXPECT_GE(u.dot(N2.col(g.point_b)), cos_cone - 1e-9);
   }
 }
 
