@@ -126,21 +126,21 @@ struct AntipodalSampler::Index {
   // point to `viewpoint_B`, radians (pi when unknown); see FacingBound().
   Eigen::Vector3d viewpoint_B = Eigen::Vector3d::Zero();
   double max_facing_angle_rad = M_PI;
-  // Bounds of the occupied cells, per axis (empty index: min > max), and the
-  // number of cells they span, per axis.
+  // Bounds of the occupied cells, per axis (empty index: min > max).
   std::int64_t cell_min[3] = {1, 1, 1}, cell_max[3] = {0, 0, 0};
-  std::uint64_t span[3] = {1, 1, 1};
+  // Key strides of x and y, and the key of cell (0, 0, 0) negated (see Key()).
+  std::uint64_t stride_x = 1, stride_y = 1, key_offset = 0;
   // With groups: the indexed points of each group that may be drawn as p (the
   // sorted positions), one list a group; empty without groups.
   std::vector<std::vector<int>> group_members;
 
   // The key of a cell within the bounds: its coordinates counted from
-  // cell_min, x slowest and z fastest (so sorting by key sorts by x, y, z).
-  // Unique while span[0] span[1] span[2] < 2^64 (checked at construction).
+  // cell_min, x slowest and z fastest (so sorting by key sorts by x, y, z; the
+  // next z has the next key). Unique while the cells of the bounds number
+  // fewer than 2^63 (see the constructor); computed modulo 2^64.
   std::uint64_t Key(std::int64_t x, std::int64_t y, std::int64_t z) const {
-    return static_cast<std::uint64_t>(z - cell_min[2]) +
-           span[2] * (static_cast<std::uint64_t>(y - cell_min[1]) +
-                      span[1] * static_cast<std::uint64_t>(x - cell_min[0]));
+    return stride_x * static_cast<std::uint64_t>(x) + stride_y * static_cast<std::uint64_t>(y) +
+           static_cast<std::uint64_t>(z) - key_offset;
   }
   std::int64_t CellCoord(double v) const { return static_cast<std::int64_t>(std::floor(v * inv_cell)); }
   static std::uint64_t Hash(std::uint64_t k) {
@@ -248,13 +248,20 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals,
     // not be unique (points spread over about 1e9 m on every axis).
     for (;;) {
       long double cells = 1.0L;
+      std::uint64_t span[3];
       for (int a = 0; a < 3; ++a) {
         index->cell_min[a] = index->CellCoord(lo[a]);
         index->cell_max[a] = index->CellCoord(hi[a]);
-        index->span[a] = static_cast<std::uint64_t>(index->cell_max[a] - index->cell_min[a]) + 1;
-        cells *= static_cast<long double>(index->span[a]);
+        span[a] = static_cast<std::uint64_t>(index->cell_max[a] - index->cell_min[a]) + 1;
+        cells *= static_cast<long double>(span[a]);
       }
-      if (cells < 0x1p63L) break;
+      if (cells < 0x1p63L) {
+        index->stride_y = span[2];
+        index->stride_x = span[1] * span[2];
+        index->key_offset = 0;
+        index->key_offset = index->Key(index->cell_min[0], index->cell_min[1], index->cell_min[2]);
+        break;
+      }
       index->inv_cell *= 0.5;
     }
   }
@@ -447,8 +454,9 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options,
         z0 = std::max(z0, x.cell_min[2]), z1 = std::min(z1, x.cell_max[2]);
         auto scan = [&](std::int64_t cx, std::int64_t cy, std::int64_t cz_begin,
                         std::int64_t cz_end) {
-          for (std::int64_t cz = cz_begin; cz <= cz_end; ++cz) {
-            const Index::Slot* slot = x.Find(x.Key(cx, cy, cz));
+          std::uint64_t key = x.Key(cx, cy, cz_begin);
+          for (std::int64_t cz = cz_begin; cz <= cz_end; ++cz, ++key) {
+            const Index::Slot* slot = x.Find(key);
             if (!slot) continue;
             for (int s = slot->begin; s < slot->end; ++s) {
               const Eigen::Vector3d d = x.position[static_cast<size_t>(s)] - p;
