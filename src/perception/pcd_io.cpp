@@ -369,28 +369,39 @@ Cloud ReadPcd(const std::string& path) {
     }
     data = decompressed.data();
   }
-  auto element = [&](int f, std::uint64_t i) -> const std::uint8_t* {
-    const PcdField& fd = fields[std::size_t(f)];
-    if (soa) return data + n * fd.offset + i * std::uint64_t(fd.size) * std::uint64_t(fd.count);
-    return data + i * point_bytes + fd.offset;
+  // Where field f's value of point i lies: base + i * stride.
+  struct Column {
+    const std::uint8_t* base = nullptr;
+    std::uint64_t stride = 0;
+    char type = 'F';
+    int size = 4;
   };
-  const int xyz[3] = {fx, fy, fz};
-  const int nxyz[3] = {fnx, fny, fnz};
+  auto column = [&](int f) {
+    const PcdField& fd = fields[std::size_t(f)];
+    Column c;
+    c.base = soa ? data + n * fd.offset : data + fd.offset;
+    c.stride = soa ? std::uint64_t(fd.size) * std::uint64_t(fd.count) : point_bytes;
+    c.type = fd.type;
+    c.size = fd.size;
+    return c;
+  };
+  auto read = [](const Column& c, std::uint64_t i) { return ReadScalar(c.base + i * c.stride, c.type, c.size); };
+  const Column xyz[3] = {column(fx), column(fy), column(fz)};
+  Column nxyz[3], curvature, rgb;
+  if (has_normals) {
+    for (int r = 0; r < 3; ++r) nxyz[r] = column(r == 0 ? fnx : r == 1 ? fny : fnz);
+    if (fc >= 0) curvature = column(fc);
+  }
+  if (frgb >= 0) rgb = column(frgb);
   for (std::uint64_t i = 0; i < n; ++i) {
-    for (int r = 0; r < 3; ++r) {
-      const PcdField& fd = fields[std::size_t(xyz[r])];
-      cloud.points(r, Eigen::Index(i)) = ReadScalar(element(xyz[r], i), fd.type, fd.size);
-    }
+    for (int r = 0; r < 3; ++r) cloud.points(r, Eigen::Index(i)) = read(xyz[r], i);
     if (has_normals) {
-      for (int r = 0; r < 3; ++r) {
-        const PcdField& fd = fields[std::size_t(nxyz[r])];
-        cloud.normals(r, Eigen::Index(i)) = ReadScalar(element(nxyz[r], i), fd.type, fd.size);
-      }
-      if (fc >= 0) cloud.curvature[Eigen::Index(i)] = ReadScalar(element(fc, i), fields[std::size_t(fc)].type, fields[std::size_t(fc)].size);
+      for (int r = 0; r < 3; ++r) cloud.normals(r, Eigen::Index(i)) = read(nxyz[r], i);
+      if (fc >= 0) cloud.curvature[Eigen::Index(i)] = read(curvature, i);
     }
     if (frgb >= 0) {
       std::uint32_t packed;
-      std::memcpy(&packed, element(frgb, i), 4);
+      std::memcpy(&packed, rgb.base + i * rgb.stride, 4);
       set_color(i, packed);
     }
   }

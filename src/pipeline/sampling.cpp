@@ -152,19 +152,23 @@ struct AntipodalSampler::Index {
   std::uint64_t CellKey(const Eigen::Vector3d& p) const {
     return Key(CellCoord(p.x()), CellCoord(p.y()), CellCoord(p.z()));
   }
-  // A one-bit-per-entry filter of the occupied cells' hashes, small enough to
-  // stay in the first-level cache: most cells a line search meets are empty,
-  // and the filter answers those without touching the slot table.
+  // Most cells a line search meets are empty; a bit filter answers those
+  // without touching the slot table. Dense (bounds of at most kDenseCells
+  // cells): one bit per cell of the bounds, by key, exact, and a z scan reads
+  // consecutive bits. Otherwise one bit per entry of a table of the occupied
+  // cells' hashes, small enough to stay in the first-level cache.
+  static constexpr long double kDenseCells = 0x1p26L;  // 8 MB of bits at most
+  bool dense = false;
   std::vector<std::uint64_t> filter;
   std::uint64_t filter_mask = 0;
-  std::uint64_t FilterBit(std::uint64_t hash) const { return (hash >> 20) & filter_mask; }
-  bool MayHold(std::uint64_t hash) const {
-    const std::uint64_t bit = FilterBit(hash);
-    return (filter[bit >> 6] >> (bit & 63)) & 1u;
+  std::uint64_t FilterBit(std::uint64_t key, std::uint64_t hash) const {
+    return dense ? key : (hash >> 20) & filter_mask;
   }
+  bool Bit(std::uint64_t bit) const { return (filter[bit >> 6] >> (bit & 63)) & 1u; }
   const Slot* Find(std::uint64_t key) const {
+    if (dense && !Bit(key)) return nullptr;
     const std::uint64_t hash = Hash(key);
-    if (!MayHold(hash)) return nullptr;
+    if (!dense && !Bit(FilterBit(key, hash))) return nullptr;
     for (std::uint64_t h = hash & mask;; h = (h + 1) & mask) {
       const Slot& s = slots[h];
       if (s.key == key) return &s;
@@ -243,6 +247,7 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals,
     hi = usable.empty() ? p : hi.cwiseMax(p);
     usable.push_back(static_cast<int>(i));
   }
+  std::uint64_t box_cells = 0;  // cells of the bounds
   if (!usable.empty()) {
     // Cells of the line search's box size; larger only where the keys would
     // not be unique (points spread over about 1e9 m on every axis).
@@ -256,6 +261,8 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals,
         cells *= static_cast<long double>(span[a]);
       }
       if (cells < 0x1p63L) {
+        box_cells = span[0] * span[1] * span[2];
+        index->dense = cells <= Index::kDenseCells;
         index->stride_y = span[2];
         index->stride_x = span[1] * span[2];
         index->key_offset = 0;
@@ -301,10 +308,14 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals,
   while (capacity < 2 * cells) capacity *= 2;
   index->slots.assign(capacity, Index::Slot{});
   index->mask = capacity - 1;
-  size_t filter_bits = 1u << 15;
-  while (filter_bits < 16 * cells) filter_bits *= 2;
-  index->filter.assign(filter_bits / 64, 0);
-  index->filter_mask = filter_bits - 1;
+  if (index->dense) {
+    index->filter.assign(static_cast<size_t>(box_cells / 64 + 1), 0);
+  } else {
+    size_t filter_bits = 1u << 15;
+    while (filter_bits < 16 * cells) filter_bits *= 2;
+    index->filter.assign(filter_bits / 64, 0);
+    index->filter_mask = filter_bits - 1;
+  }
   for (size_t k = 0; k < m;) {
     size_t e = k + 1;
     while (e < m && keyed[e].first == keyed[k].first) ++e;
@@ -312,7 +323,7 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals,
     std::uint64_t h = hash & index->mask;
     while (index->slots[h].key != Index::kEmpty) h = (h + 1) & index->mask;
     index->slots[h] = {keyed[k].first, static_cast<int>(k), static_cast<int>(e)};
-    const std::uint64_t bit = index->FilterBit(hash);
+    const std::uint64_t bit = index->FilterBit(keyed[k].first, hash);
     index->filter[bit >> 6] |= std::uint64_t{1} << (bit & 63);
     k = e;
   }
@@ -454,9 +465,21 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options,
         z0 = std::max(z0, x.cell_min[2]), z1 = std::min(z1, x.cell_max[2]);
         auto scan = [&](std::int64_t cx, std::int64_t cy, std::int64_t cz_begin,
                         std::int64_t cz_end) {
+          if (cz_begin > cz_end) return;
           std::uint64_t key = x.Key(cx, cy, cz_begin);
-          for (std::int64_t cz = cz_begin; cz <= cz_end; ++cz, ++key) {
-            const Index::Slot* slot = x.Find(key);
+          const std::uint64_t last = key + static_cast<std::uint64_t>(cz_end - cz_begin);
+          while (key <= last) {
+            if (x.dense) {
+              // Straight to the next occupied cell of the run (consecutive keys).
+              const std::uint64_t word = x.filter[key >> 6] >> (key & 63);
+              if (word == 0) {
+                key = (key | 63) + 1;
+                continue;
+              }
+              key += static_cast<std::uint64_t>(__builtin_ctzll(word));
+              if (key > last) break;
+            }
+            const Index::Slot* slot = x.Find(key++);
             if (!slot) continue;
             for (int s = slot->begin; s < slot->end; ++s) {
               const Eigen::Vector3d d = x.position[static_cast<size_t>(s)] - p;
