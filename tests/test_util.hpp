@@ -5,7 +5,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -58,6 +60,18 @@ inline RunResult Run(const std::string& command) {
 /// Runs the graspeval executable with `args` (already shell-quoted).
 inline RunResult RunCli(const std::string& args) { return Run(std::string(GRASPEVAL_CLI) + " " + args); }
 #endif
+
+/// The message of the std::invalid_argument (the library's input errors,
+/// IoError among them) that `f` throws, or "" when it throws none; any other
+/// exception propagates.
+inline std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
 
 /// Number of lines in `text` (a trailing newline does not start a line).
 inline int LineCount(const std::string& text) {

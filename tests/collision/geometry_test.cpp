@@ -41,24 +41,24 @@ void ExpectBoxContacts(const GraspGeometry& r, const Eigen::Isometry3d& X_BG, do
   EXPECT_LT((r.contacts[1].inward_normal - y).norm(), 1e-9);
 }
 
-TEST(CollisionGeometry, MeshBoxContactsAreExact) {
-  std::mt19937 rng(7);
+// The box contacts at the identity and at four random poses of box and
+// gripper together (scene_at(X) is the box moved by X), within `tolerance_m`.
+void ExpectBoxContactsAtPoses(const std::function<Scene(const Eigen::Isometry3d&)>& scene_at, unsigned seed,
+                              double tolerance_m) {
+  std::mt19937 rng(seed);
   GeometryWorkspace ws;
   for (int trial = 0; trial < 5; ++trial) {
     const Eigen::Isometry3d X_BG = trial == 0 ? Eigen::Isometry3d::Identity() : test::RandomPose(rng);
-    const Scene scene = MeshBoxScene(0.001, X_BG);
-    ExpectBoxContacts(EvaluateGeometry(scene, TestGripper(), X_BG, {}, ws), X_BG, 1e-9);
+    ExpectBoxContacts(EvaluateGeometry(scene_at(X_BG), TestGripper(), X_BG, {}, ws), X_BG, tolerance_m);
   }
 }
 
+TEST(CollisionGeometry, MeshBoxContactsAreExact) {
+  ExpectBoxContactsAtPoses([](const Eigen::Isometry3d& X) { return MeshBoxScene(0.001, X); }, 7, 1e-9);
+}
+
 TEST(CollisionGeometry, CloudBoxContactsWithinResolution) {
-  std::mt19937 rng(11);
-  GeometryWorkspace ws;
-  for (int trial = 0; trial < 5; ++trial) {
-    const Eigen::Isometry3d X_BG = trial == 0 ? Eigen::Isometry3d::Identity() : test::RandomPose(rng);
-    const Scene scene = CloudBoxScene(0.001, X_BG);
-    ExpectBoxContacts(EvaluateGeometry(scene, TestGripper(), X_BG, {}, ws), X_BG, 0.002);
-  }
+  ExpectBoxContactsAtPoses([](const Eigen::Isometry3d& X) { return CloudBoxScene(0.001, X); }, 11, 0.002);
 }
 
 // Coordinates no sensor produces (a corrupt file: 1e300 m) are left out like

@@ -5,6 +5,7 @@
 #include "graspeval/cloud.hpp"
 #include "graspeval/collision/gripper.hpp"
 #include "graspeval/mesh.hpp"
+#include "random_pose.hpp"
 
 #include <Eigen/Geometry>
 
@@ -13,6 +14,8 @@
 #include <vector>
 
 namespace graspeval::collision::test {
+
+using ::graspeval::test::RandomPose;
 
 /// A simple gripper with round numbers: 0.08 m stroke, 0.01 m min opening,
 /// pads 0.02 x 0.02 m centred on the TCP, fingers 0.01 thick and 0.08 long
@@ -164,15 +167,5 @@ inline Eigen::Isometry3d Translation(double x, double y, double z) {
   return X;
 }
 
-/// A random rigid transform from a fixed-seed generator.
-inline Eigen::Isometry3d RandomPose(std::mt19937& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
-  q.normalize();
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = q.toRotationMatrix();
-  X.translation() = Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.3;
-  return X;
-}
 
 }  // namespace graspeval::collision::test

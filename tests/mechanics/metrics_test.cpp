@@ -12,6 +12,7 @@
 
 #include "graspeval/mechanics/grasp_matrix.hpp"
 #include "graspeval/mechanics/metrics.hpp"
+#include "random_pose.hpp"
 #include "test_util.hpp"
 
 namespace graspeval::mechanics {
@@ -290,15 +291,6 @@ TEST(Epsilon, TwoFingerSoftIsLimitedByTorsion) {
 // ---------------------------------------------------------------------------
 // Properties.
 
-Eigen::Isometry3d RandomPose(std::mt19937& rng) {
-  std::normal_distribution<double> gauss;
-  Eigen::Quaterniond q(gauss(rng), gauss(rng), gauss(rng), gauss(rng));
-  q.normalize();
-  Eigen::Isometry3d x = Eigen::Isometry3d::Identity();
-  x.linear() = q.toRotationMatrix();
-  x.translation() = Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng)) * 0.3;
-  return x;
-}
 
 GraspInput Transformed(const GraspInput& g, const Eigen::Isometry3d& x) {
   GraspInput out = g;
@@ -328,7 +320,7 @@ TEST(Properties, MetricsInvariantUnderRigidTransform) {
   const EpsilonResult e0 = EvaluateEpsilon(Cube(true));
   ASSERT_EQ(r0.status, RequiredForceStatus::kSolved);
   for (int trial = 0; trial < 5; ++trial) {
-    const Eigen::Isometry3d x = RandomPose(rng);
+    const Eigen::Isometry3d x = test::RandomPose(rng);
     const GraspInput moved = Transformed(three, x);
     const RequiredForceResult r = EvaluateRequiredForce(moved, Rotated(w, x));
     ASSERT_EQ(r.status, RequiredForceStatus::kSolved);

@@ -77,6 +77,16 @@ void ExpectHiddenSurface(const CompletionResult& r, const View& v, const Solid& 
   EXPECT_LT(misaligned, 0.03 * r.points.cols());
 }
 
+// A mirror completion of `solid`: at least 40% as many points as the view,
+// 95% of them within `max_dist_m` of the true surface.
+void ExpectCompletesTheSolid(const CompletionResult& r, const View& v, const Solid& solid, double max_dist_m) {
+  int near = 0;
+  for (Eigen::Index i = 0; i < r.points.cols(); ++i)
+    near += std::abs(solid.sdf(v.ToWorld(r.points.col(i)))) < max_dist_m;
+  EXPECT_GT(r.points.cols(), 0.4 * v.points.cols());
+  EXPECT_GT(near, 0.95 * r.points.cols());
+}
+
 double AngleDeg(const Vec3& a, const Vec3& b) {
   return std::acos(std::clamp(std::abs(a.normalized().dot(b.normalized())), 0.0, 1.0)) * 180 / M_PI;
 }
@@ -253,11 +263,7 @@ TEST(Completion, SymmetryMirrorsTheCylinderAboutItsAxis) {
   const double offset_W = r.mirror_offset_m - m.dot(v.p_WB);  // m . x_W + offset_W = 0
   EXPECT_LT(std::abs(offset_W), 0.004);
   EXPECT_LE(r.violation_fraction, o.max_violation_fraction);
-  int near = 0;
-  for (Eigen::Index i = 0; i < r.points.cols(); ++i)
-    near += std::abs(solid.sdf(v.ToWorld(r.points.col(i)))) < 0.005;
-  EXPECT_GT(r.points.cols(), 0.4 * v.points.cols());
-  EXPECT_GT(near, 0.95 * r.points.cols());
+  ExpectCompletesTheSolid(r, v, solid, 0.005);
 }
 
 TEST(Completion, AutoFallsBackToSymmetryWhenNoPrimitiveFits) {
@@ -278,11 +284,7 @@ TEST(Completion, AutoFallsBackToSymmetryWhenNoPrimitiveFits) {
   const CompletionResult r = CompleteCluster(v.points, v.normals, Vec3::Zero(), v.support);
   ASSERT_EQ(r.shape, CompletionShape::kMirror) << r.reason;
   EXPECT_NE(r.reason.find("no primitive accepted"), std::string::npos) << r.reason;
-  int near = 0;
-  for (Eigen::Index i = 0; i < r.points.cols(); ++i)
-    near += std::abs(bottle.sdf(v.ToWorld(r.points.col(i)))) < 0.003;
-  EXPECT_GT(r.points.cols(), 0.4 * v.points.cols());
-  EXPECT_GT(near, 0.95 * r.points.cols());
+  ExpectCompletesTheSolid(r, v, bottle, 0.003);
 }
 
 TEST(Completion, RefusesThinSheet) {

@@ -28,15 +28,6 @@ namespace {
 
 using perception::DepthImage;
 
-std::string Error(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
-
 // A w x h grayscale PNG of `bits` (8 or 16) with value(u, v).
 void WriteGrayPng(const std::string& path, int w, int h, int bits, int color_type,
                   const std::function<int(int, int)>& value) {
@@ -87,7 +78,7 @@ TEST(ImageIo, SixteenBitPngValuesComeBackExactly) {
 TEST(ImageIo, ColourPngIsRefusedNamingTheFile) {
   const std::string path = TmpPath("colour.png");
   WriteGrayPng(path, 4, 4, 8, PNG_COLOR_TYPE_RGB, [](int, int) { return 7; });
-  const std::string e = Error([&] { perception::ReadDepthImage(path); });
+  const std::string e = ErrorOf([&] { perception::ReadDepthImage(path); });
   EXPECT_NE(e.find(path), std::string::npos) << e;
   EXPECT_NE(e.find("one channel"), std::string::npos) << e;
 }
@@ -163,7 +154,7 @@ TEST(ImageIo, TruncatedAndForeignFilesGetOneLineNamingTheFile) {
     std::ofstream f(tif, std::ios::binary);
     f << std::string("II*\0", 4) << std::string(20, '\x01');
   }
-  std::string e = Error([&] { perception::ReadDepthImage(tif); });
+  std::string e = ErrorOf([&] { perception::ReadDepthImage(tif); });
   EXPECT_NE(e.find(tif), std::string::npos) << e;
   EXPECT_EQ(e.find('\n'), std::string::npos) << e;
   const std::string jpg = TmpPath("photo.jpg");
@@ -171,7 +162,7 @@ TEST(ImageIo, TruncatedAndForeignFilesGetOneLineNamingTheFile) {
     std::ofstream f(jpg, std::ios::binary);
     f << "\xff\xd8\xff\xe0 not a depth image";
   }
-  e = Error([&] { perception::ReadDepthImage(jpg); });
+  e = ErrorOf([&] { perception::ReadDepthImage(jpg); });
   EXPECT_NE(e.find(jpg), std::string::npos) << e;
   EXPECT_NE(e.find("not a PNG, TIFF or OpenEXR"), std::string::npos) << e;
 }

@@ -16,6 +16,7 @@
 namespace graspeval::perception {
 namespace {
 
+using test::ErrorOf;
 using test::TmpPath;
 using test::WriteFile;
 
@@ -231,15 +232,6 @@ TEST(Depth, BackProjectionKnownAnswer) {
 std::string PcdHeader(const std::string& data, long w, long h, long points) {
   return "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " + std::to_string(w) + "\nHEIGHT " +
          std::to_string(h) + "\nPOINTS " + std::to_string(points) + "\nDATA " + data + "\n";
-}
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(BadInput, PcdTruncatedGarbageAndAbsurd) {
