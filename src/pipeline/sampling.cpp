@@ -165,8 +165,10 @@ struct AntipodalSampler::Index {
     return dense ? key : (hash >> 20) & filter_mask;
   }
   bool Bit(std::uint64_t bit) const { return (filter[bit >> 6] >> (bit & 63)) & 1u; }
+  // The slot of cell `key`, or nullptr. The dense filter is the caller's to
+  // read (a z scan skips to the occupied cells with it); the hashed one is
+  // tested here.
   const Slot* Find(std::uint64_t key) const {
-    if (dense && !Bit(key)) return nullptr;
     const std::uint64_t hash = Hash(key);
     if (!dense && !Bit(FilterBit(key, hash))) return nullptr;
     for (std::uint64_t h = hash & mask;; h = (h + 1) & mask) {
