@@ -1063,7 +1063,7 @@ Evaluator(scene, gripper="franka_panda", *, contact_model="soft_finger",
           friction_coefficient=0.5, torsional_friction_coefficient_m=0.003,
           mass_kg=0.5, gravity_mps2=None, max_grip_force_n=None,
           compute_force_closure=True, cluster_tolerance_m=0.01, force_weight=0.75,
-          inferred="penalize", inferred_score_factor=0.5)
+          inferred="penalize", inferred_score_factor=0.7, inferred_friction_factor=0.8)
 
 Grasp evaluation on a PreparedScene with a parallel-jaw gripper (a preset name,
 a gripper JSON path or dict, or a Gripper). The defaults are the library's and
@@ -1071,9 +1071,10 @@ the command line's: soft-finger contacts, mu 0.5, gamma 0.003 m, a 0.5 kg
 object, gravity -9.81 m/s^2 along the support plane's up normal (else 9.81 along
 +y of {B}), the gripper's own largest squeeze force (franka_panda 70 N,
 robotiq_2f85 235 N, else 100 N). Grasps with a contact on completed (unseen)
-surface: inferred="penalize" multiplies their score by inferred_score_factor per
-such contact, "reject" gives them status inferred_contact, "ok" ranks them as any
-other. Bad values raise ValueError naming the field.
+surface: inferred="penalize" makes them hold with the friction coefficients
+scaled by inferred_friction_factor and multiplies their score by
+inferred_score_factor per such contact, "reject" gives them status
+inferred_contact, "ok" ranks them as any other. Bad values raise ValueError naming the field.
 
 The score of a grasp that holds is 0.75 / (1 + f_max / (m g))
 + 0.25 * clamp(1 - max contact angle / atan(mu), 0, 1).
@@ -1084,7 +1085,7 @@ rank() and evaluate() release the GIL: Python threads can run them at once.)doc"
                        const py::object& gravity_mps2, const py::object& max_grip_force_n,
                        bool compute_force_closure, double cluster_tolerance_m, double force_weight,
                        const std::string& inferred, double inferred_score_factor,
-                       const py::kwargs& unknown) {
+                       double inferred_friction_factor, const py::kwargs& unknown) {
              RejectUnknownOptions("Evaluator", unknown);
              pipeline::EvaluatorOptions o;
              try {
@@ -1105,6 +1106,7 @@ rank() and evaluate() release the GIL: Python threads can run them at once.)doc"
                  {pipeline::InferredPolicy::kOk, pipeline::InferredPolicy::kPenalize,
                   pipeline::InferredPolicy::kReject});
              o.inferred_score_factor = inferred_score_factor;
+             o.inferred_friction_factor = inferred_friction_factor;
              return std::make_shared<PyEvaluator>(scene, GripperArg(gripper), o);
            }),
            py::arg("scene"), py::arg("gripper") = "franka_panda", py::kw_only(),
@@ -1118,7 +1120,8 @@ rank() and evaluate() release the GIL: Python threads can run them at once.)doc"
            py::arg("cluster_tolerance_m") = eo.cluster_tolerance_m,
            py::arg("force_weight") = eo.score.force_weight,
            py::arg("inferred") = std::string(pipeline::ToString(eo.inferred)),
-           py::arg("inferred_score_factor") = eo.inferred_score_factor)
+           py::arg("inferred_score_factor") = eo.inferred_score_factor,
+           py::arg("inferred_friction_factor") = eo.inferred_friction_factor)
       .def(
           "rank",
           [](const PyEvaluator& self, int num_samples, int top_k, std::uint64_t seed, int threads,

@@ -410,8 +410,10 @@ bool Acceptable(const char* shape, double fraction, double rms, const Completion
 // Gauss-Newton on all points near the side (distance and normal as in the
 // acceptance), reselected three times: RANSAC's model comes from a subset with
 // noisy normals, and PCL's refinement from that subset's inliers only, which
-// left millimetre radius errors at 1 mm depth noise.
-void RefineCylinder(const Cluster& c, const CompletionOptions& o, Vec3* a, Vec3* d, double* r) {
+// left millimetre radius errors at 1 mm depth noise. With fix_axis the
+// direction d is held and only the axis position and the radius move.
+void RefineCylinder(const Cluster& c, const CompletionOptions& o, Vec3* a, Vec3* d, double* r,
+                    bool fix_axis = false) {
   const double cos_max = std::cos(o.max_normal_angle_rad);
   std::vector<int> idx;
   for (int outer = 0; outer < 3; ++outer) {
@@ -442,10 +444,12 @@ void RefineCylinder(const Cluster& c, const CompletionOptions& o, Vec3* a, Vec3*
         const Vec3 e = radial / rho;
         // d rho / d(shift of a along u, w), d(tilt of d towards u, w), d r.
         Eigen::Matrix<double, 5, 1> j;
-        j << -e.dot(u), -e.dot(w), -t * e.dot(u), -t * e.dot(w), -1.0;
+        const double tilt = fix_axis ? 0.0 : -t;
+        j << -e.dot(u), -e.dot(w), tilt * e.dot(u), tilt * e.dot(w), -1.0;
         jtj += j * j.transpose();
         jtf += j * (rho - *r);
       }
+      if (fix_axis) jtj(2, 2) = jtj(3, 3) = 1.0;  // zero tilt steps
       jtj.diagonal() *= 1.0 + 1e-9;  // keeps a degenerate (all-coplanar) set solvable
       const Eigen::Matrix<double, 5, 1> step = jtj.ldlt().solve(-jtf);
       if (!step.allFinite()) return;
@@ -480,6 +484,12 @@ Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near,
     if (std::abs(along) >= std::cos(o.max_axis_angle_rad)) {
       standing = true;
       if (along < 0) d = -d;
+      // Standing on the support, its axis is the support normal: refit the
+      // axis position and the radius with that direction held.
+      d = c.support->normal;
+      RefineCylinder(c, o, &a, &d, &r, /*fix_axis=*/true);
+      if (!(r >= o.min_radius_m && r <= o.max_radius_m))
+        return Fail("cylinder: radius " + Fmt(r) + " m outside the limits");
     } else if (std::abs(along) > std::sin(o.max_axis_angle_rad)) {
       return Fail("cylinder: axis " + Fmt(std::acos(std::min(1.0, std::abs(along))) * 180 / M_PI) +
                   " deg from the support normal: neither standing nor lying");

@@ -97,6 +97,8 @@ void EvaluatorOptions::Validate() const {
   require(cluster_tolerance_m >= 0.001 && cluster_tolerance_m <= 1.0, "cluster_tolerance_m must be in [0.001, 1]");
   require(num_threads >= 1 && num_threads <= 256, "num_threads must be in [1, 256]");
   require(inferred_score_factor >= 0.0 && inferred_score_factor <= 1.0, "inferred_score_factor must be in [0, 1]");
+  require(inferred_friction_factor > 0.0 && inferred_friction_factor <= 1.0,
+          "inferred_friction_factor must be in (0, 1]");
 }
 
 std::string RankSummary::BriefReport() const {
@@ -288,6 +290,10 @@ GraspResult Evaluator::EvaluateCandidate(const Eigen::Matrix4d& X_BG, int candid
   mechanics::GraspInput input;
   input.contacts = g.contacts;
   input.model = options_.contact_model;
+  if (r.inferred_contacts > 0 && options_.inferred == InferredPolicy::kPenalize) {
+    input.model.friction_coefficient *= options_.inferred_friction_factor;
+    input.model.torsional_friction_coefficient_m *= options_.inferred_friction_factor;
+  }
   r.object = ObjectCluster(g.contacts.empty() ? Eigen::Vector3d(X_BG.block<3, 1>(0, 3)) : g.contacts[0].position);
   input.center = r.object < 0 ? object_centroid_ : cluster_centroids_[static_cast<size_t>(r.object)];
   mechanics::ExternalWrench gravity;

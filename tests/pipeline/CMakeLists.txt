@@ -8,6 +8,7 @@ graspeval_add_test(pipeline_graspnet_test SOURCES graspnet_test.cpp LIBS nlohman
 graspeval_add_test(pipeline_completion_test SOURCES completion_pipeline_test.cpp LIBS graspeval::pipeline)
 graspeval_add_test(pipeline_robust_test SOURCES robust_test.cpp LIBS nlohmann_json::nlohmann_json graspeval::pipeline)
 graspeval_add_test(pipeline_truth_test SOURCES truth_test.cpp LIBS graspeval_truth_support graspeval::pipeline)
+graspeval_add_test(pipeline_truth_realdata_test SOURCES truth_realdata_test.cpp LIBS graspeval_truth_support graspeval::pipeline LABELS realdata TIMEOUT 900)
 graspeval_add_test(pipeline_html_test SOURCES html_test.cpp LIBS nlohmann_json::nlohmann_json graspeval::pipeline PNG::PNG)
 graspeval_add_test(pipeline_pictures_realdata_test SOURCES pictures_realdata_test.cpp LIBS graspeval::pipeline PNG::PNG LABELS realdata)
 graspeval_add_test(pipeline_multifinger_test SOURCES multifinger_test.cpp LIBS graspeval_report graspeval::pipeline)

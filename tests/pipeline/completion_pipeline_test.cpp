@@ -156,13 +156,15 @@ struct Ranked {
   int with_inferred = 0;
 };
 
-Ranked RankCan(pipeline::InferredPolicy policy, perception::CompletionMethod method) {
+Ranked RankCan(pipeline::InferredPolicy policy, perception::CompletionMethod method,
+               double friction_factor = pipeline::EvaluatorOptions{}.inferred_friction_factor) {
   const pipeline::GeneratedScene g = Can();
   pipeline::PrepareOptions po;
   po.completion.method = method;
   pipeline::EvaluatorOptions eo;
   eo.num_threads = 2;
   eo.inferred = policy;
+  eo.inferred_friction_factor = friction_factor;
   pipeline::RankOptions ro;
   ro.sampling.num_samples = 600;
   ro.keep_rejected = true;
@@ -183,14 +185,15 @@ Ranked RankCan(pipeline::InferredPolicy policy, perception::CompletionMethod met
 
 TEST(InferredPolicy, ContactsOnCompletedSurfaceAreCountedPenalizedOrRejected) {
   const Ranked ok = RankCan(pipeline::InferredPolicy::kOk, perception::CompletionMethod::kAuto);
+  // Penalize with the full friction: only the score changes.
   const Ranked pen =
-      RankCan(pipeline::InferredPolicy::kPenalize, perception::CompletionMethod::kAuto);
+      RankCan(pipeline::InferredPolicy::kPenalize, perception::CompletionMethod::kAuto, 1.0);
   const Ranked rej =
       RankCan(pipeline::InferredPolicy::kReject, perception::CompletionMethod::kAuto);
   const Ranked none = RankCan(pipeline::InferredPolicy::kOk, perception::CompletionMethod::kNone);
   EXPECT_GT(ok.with_inferred, 0) << "the completed back of the can gives contacts";
   EXPECT_EQ(none.with_inferred, 0);
-  // The same candidates: penalize halves the score per inferred contact.
+  // The same candidates: penalize scales the score by 0.7 per inferred contact.
   ASSERT_EQ(ok.result.summary.candidates, pen.result.summary.candidates);
   EXPECT_EQ(ok.result.summary.holding, pen.result.summary.holding);
   auto by_candidate = [](const pipeline::RankResult& r) {
@@ -204,7 +207,7 @@ TEST(InferredPolicy, ContactsOnCompletedSurfaceAreCountedPenalizedOrRejected) {
   for (size_t k = 0; k < a.size(); ++k) {
     ASSERT_TRUE(a[k] && b[k] && c[k]);
     if (a[k]->status != pipeline::GraspStatus::kOk) continue;
-    EXPECT_NEAR(b[k]->score, a[k]->score * std::pow(0.5, a[k]->inferred_contacts), 1e-12);
+    EXPECT_NEAR(b[k]->score, a[k]->score * std::pow(0.7, a[k]->inferred_contacts), 1e-12);
     if (a[k]->inferred_contacts > 0) {
       EXPECT_EQ(c[k]->status, pipeline::GraspStatus::kInferredContact);
       ++compared;
@@ -233,10 +236,61 @@ TEST(InferredPolicy, ContactsOnCompletedSurfaceAreCountedPenalizedOrRejected) {
   EXPECT_EQ(pipeline::ToString(pipeline::GraspStatus::kInferredContact), "inferred_contact");
 }
 
+// By default a grasp with an inferred contact must hold with 0.8 of the
+// friction: its required force is that of the mechanics with mu and gamma
+// scaled, fully seen grasps are unchanged, and some grasps that hold with the
+// full friction no longer do.
+TEST(InferredPolicy, PenalizeMakesInferredGraspsHoldWithLessFriction) {
+  const Ranked full =
+      RankCan(pipeline::InferredPolicy::kPenalize, perception::CompletionMethod::kAuto, 1.0);
+  const Ranked less = RankCan(pipeline::InferredPolicy::kPenalize, perception::CompletionMethod::kAuto);
+  ASSERT_EQ(full.result.summary.candidates, less.result.summary.candidates);
+  std::vector<const pipeline::GraspResult*> a(static_cast<size_t>(full.result.summary.candidates)),
+      b(a.size());
+  for (const auto& g : full.result.grasps) a[static_cast<size_t>(g.candidate_index)] = &g;
+  for (const auto& g : less.result.grasps) b[static_cast<size_t>(g.candidate_index)] = &g;
+  const pipeline::EvaluatorOptions defaults;
+  const double max_force = pipeline::DefaultMaxGripForce("franka_panda");
+  int lost = 0, checked = 0;
+  for (size_t k = 0; k < a.size(); ++k) {
+    ASSERT_TRUE(a[k] && b[k]);
+    if (a[k]->inferred_contacts == 0) {
+      EXPECT_EQ(a[k]->status, b[k]->status);
+      EXPECT_EQ(a[k]->score, b[k]->score);
+      continue;
+    }
+    if (a[k]->status != pipeline::GraspStatus::kOk) continue;
+    if (b[k]->status != pipeline::GraspStatus::kOk) ++lost;
+    ASSERT_FALSE(b[k]->metrics.required_force.empty());
+    const mechanics::RequiredForceResult& rf = b[k]->metrics.required_force.front();
+    const bool holds = rf.status == mechanics::RequiredForceStatus::kSolved && rf.max_normal_force_n <= max_force;
+    EXPECT_EQ(holds, b[k]->status == pipeline::GraspStatus::kOk);
+    // The solution's forces lie in the scaled cones, (f_t, f_o, f_n, tau_n).
+    if (rf.status == mechanics::RequiredForceStatus::kSolved) {
+      ++checked;
+      const double mu = defaults.contact_model.friction_coefficient;
+      const double gamma = defaults.contact_model.torsional_friction_coefficient_m;
+      for (const Eigen::VectorXd& f : rf.contact_forces) {
+        ASSERT_EQ(f.size(), 4);
+        EXPECT_LE(std::hypot(f[0], f[1]), 0.8 * mu * f[2] + 1e-6);
+        EXPECT_LE(std::abs(f[3]), 0.8 * gamma * f[2] + 1e-6);
+      }
+    }
+  }
+  EXPECT_GT(checked, 0);
+  EXPECT_GT(lost, 0) << "some grasps on the completed back hold only with the full friction";
+  EXPECT_LT(less.result.summary.holding, full.result.summary.holding);
+}
+
 TEST(InferredPolicy, BadFactorIsRejected) {
   pipeline::EvaluatorOptions eo;
   eo.inferred_score_factor = 1.5;
   EXPECT_THROW(eo.Validate(), std::invalid_argument);
+  eo = {};
+  for (const double f : {0.0, -0.5, 1.5, std::nan("")}) {
+    eo.inferred_friction_factor = f;
+    EXPECT_THROW(eo.Validate(), std::invalid_argument) << f;
+  }
 }
 
 // A picture that cannot be written is a file error naming it, as for every writer.

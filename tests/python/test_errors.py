@@ -79,6 +79,7 @@ def test_poses_are_checked(box_evaluator):
     ({"force_weight": 2.0}, "force_weight"),
     ({"inferred": "maybe"}, "inferred: must be one of ok, penalize, reject"),
     ({"inferred_score_factor": 1.5}, "inferred_score_factor"),
+    ({"inferred_friction_factor": 0.0}, "inferred_friction_factor"),
 ])
 def test_evaluator_options_are_validated(box_scene, options, match):
     with pytest.raises(ValueError, match=match):

@@ -316,9 +316,15 @@ void AddPipelineFlags(CLI::App* sub, PipelineFlags* f, bool with_batch_hint) {
       ->check(CLI::IsMember({"none", "primitive", "symmetry", "auto"}))
       ->capture_default_str();
   sub->add_option("--inferred", f->inferred,
-                  "Grasps with a contact on completed (unseen) surface: rank them as any other (ok), halve their "
-                  "score per inferred contact (penalize), or reject them with status inferred_contact (reject)")
+                  "Grasps with a contact on completed (unseen) surface: rank them as any other (ok); make them hold "
+                  "with the friction scaled by --inferred-friction-factor and multiply their score by 0.7 per "
+                  "inferred contact (penalize); or reject them with status inferred_contact (reject)")
       ->check(CLI::IsMember({"ok", "penalize", "reject"}))
+      ->capture_default_str();
+  sub->add_option("--inferred-friction-factor", f->inferred_friction_factor,
+                  "With --inferred penalize: the friction coefficients (mu and the torsional one) a grasp with an "
+                  "inferred contact must hold with, as a share of the given ones, in (0, 1]. A guessed surface's "
+                  "normals are only as good as the guess")
       ->capture_default_str();
   sub->add_option("--contact-model", f->contact_model,
                   "frictionless, point_friction, soft_finger or elliptic_soft_finger")->capture_default_str();
@@ -394,6 +400,9 @@ pipeline::EvaluatorOptions EvaluatorOptionsFromFlags(const PipelineFlags& f) {
     o.inferred = pipeline::InferredPolicy::kReject;
   else
     throw InputError("--inferred: must be ok, penalize or reject, not '" + f.inferred + "'");
+  if (!(f.inferred_friction_factor > 0.0 && f.inferred_friction_factor <= 1.0))
+    throw InputError("--inferred-friction-factor: must be a number in (0, 1]");
+  o.inferred_friction_factor = f.inferred_friction_factor;
   try {
     o.Validate();
   } catch (const std::invalid_argument& e) {

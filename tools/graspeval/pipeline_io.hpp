@@ -92,6 +92,7 @@ struct PipelineFlags {
   std::string viewpoint;                     ///< "x,y,z" or empty (the cloud's, else the origin)
   std::string complete = "auto";             ///< none | primitive | symmetry | auto
   std::string inferred = "penalize";         ///< ok | penalize | reject
+  double inferred_friction_factor = 0.8;     ///< penalize: mu scale for grasps with inferred contacts
   double min_separation_m = 0.01;            ///< rank: near-duplicate suppression (0 = off)
   double min_separation_rad = 0.5;
   std::string contact_model = "soft_finger";

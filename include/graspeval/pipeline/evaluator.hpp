@@ -90,7 +90,7 @@ collision::GeometryOptions DefaultGeometryOptions();
 /// contact there is only as good as the guess.
 enum class InferredPolicy {
   kOk,         ///< rank them like any other grasp
-  kPenalize,   ///< multiply the score by inferred_score_factor per inferred contact (default)
+  kPenalize,   ///< hold with inferred_friction_factor, score times inferred_score_factor per inferred contact (default)
   kReject,     ///< status inferred_contact, never ranked
 };
 /// "ok", "penalize", "reject".
@@ -128,10 +128,19 @@ struct EvaluatorOptions {
   int num_threads = 1;                        ///< worker threads (>= 1, <= 256)
   /// Grasps with contacts on completed surface (GraspResult::inferred_contacts > 0).
   InferredPolicy inferred = InferredPolicy::kPenalize;
-  /// kPenalize: score factor per inferred contact, in [0, 1]. With 0.5 a grasp
+  /// kPenalize: score factor per inferred contact, in [0, 1]. With 0.7 a grasp
   /// closing on one guessed face ranks below every fully seen grasp of more
-  /// than half its score.
-  double inferred_score_factor = 0.5;
+  /// than 70% of its score.
+  double inferred_score_factor = 0.7;
+  /// kPenalize: a grasp with an inferred contact must hold with the friction
+  /// coefficient (and a soft finger's torsional coefficient) scaled by this
+  /// factor, in (0, 1]; else it is cannot_hold. A guessed surface's normals
+  /// carry the guess's error (mirrored ones the mirrored noise): 0.8 narrows a
+  /// mu = 0.5 cone from 26.6 to 21.8 degrees. On the rendered single views of
+  /// graspeval_bench_truth it raises the share of view-ok grasps that hold on
+  /// the true shape from 0.88 to 0.95 (README, "Single views against the true
+  /// shape").
+  double inferred_friction_factor = 0.8;
   void Validate() const;
 };
 
