@@ -90,7 +90,8 @@ class Evaluator:
                  torsional_friction_coefficient_m: float = ..., mass_kg: float = ...,
                  gravity_mps2: Optional[ArrayLike] = ..., max_grip_force_n: Optional[float] = ...,
                  compute_force_closure: bool = ..., cluster_tolerance_m: float = ...,
-                 force_weight: float = ..., inferred: str = ..., inferred_score_factor: float = ...) -> None: ...
+                 force_weight: float = ..., inferred: str = ...,
+                 inferred_score_factor: float = ..., inferred_friction_factor: float = ...) -> None: ...
     def rank(self, num_samples: int = 500, top_k: int = 10, seed: int = 1, threads: int = 1,
              keep_rejected: bool = False, min_separation_m: float = ...,
              min_separation_rad: float = ...) -> Result: ...

@@ -27,6 +27,10 @@ def _compare(py_result, cli_doc):
                             "--min-separation-m", "0.03"],
      {"completion": "none"}, {"inferred": "reject", "friction_coefficient": 0.8}),
     ("clouds/objects/gpd_krylon.pcd", 250, 7, 2, [], {}, {}),
+    # A single view with completed objects: grasps on their hidden sides must hold
+    # with 0.6 of the friction (0.8 by default puts another grasp in the top 10).
+    ("clouds/scenes/pcl_milk_cartoon_all_small_clorox.pcd", 300, 7, 2, ["--inferred-friction-factor", "0.6"],
+     {}, {"inferred_friction_factor": 0.6}),
 ])
 def test_rank_same_as_cli(tmp_path, path, samples, seed, threads, cli_extra, prepare, evaluator):
     ranking = {"min_separation_m": 0.03} if "--min-separation-m" in cli_extra else {}
