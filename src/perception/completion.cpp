@@ -483,7 +483,6 @@ Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near,
     const double along = d.dot(c.support->normal);
     if (std::abs(along) >= std::cos(o.max_axis_angle_rad)) {
       standing = true;
-      if (along < 0) d = -d;
       // Standing on the support, its axis is the support normal: refit the
       // axis position and the radius with that direction held.
       d = c.support->normal;

@@ -182,6 +182,7 @@ void Evaluator::Init(const std::vector<std::uint8_t>* observed) {
     for (size_t j = 0; j < clusters.input_index.size(); ++j)
       object_observed_[j] = (*observed)[static_cast<size_t>(clusters.input_index[j])] != 0;
   }
+  has_inferred_points_ = std::find(object_observed_.begin(), object_observed_.end(), 0) != object_observed_.end();
   object_points_ = std::move(clusters.object_points);
   cluster_of_point_ = std::move(clusters.cluster_of_point);
   cluster_of_input_ = std::move(clusters.cluster_of_input);
@@ -218,6 +219,15 @@ int Evaluator::ObjectCluster(const Eigen::Vector3d& p_B) const {
 bool Evaluator::IsObserved(const Eigen::Vector3d& p_B) const {
   const int j = NearestObjectPoint(p_B);
   return j < 0 || object_observed_[static_cast<size_t>(j)] != 0;
+}
+
+mechanics::ContactModel Evaluator::ContactModelFor(int inferred_contacts) const {
+  mechanics::ContactModel model = options_.contact_model;
+  if (inferred_contacts > 0 && options_.inferred == InferredPolicy::kPenalize) {
+    model.friction_coefficient *= options_.inferred_friction_factor;
+    model.torsional_friction_coefficient_m *= options_.inferred_friction_factor;
+  }
+  return model;
 }
 
 int Evaluator::NearestObjectPoint(const Eigen::Vector3d& p_B) const {
@@ -289,11 +299,7 @@ GraspResult Evaluator::EvaluateCandidate(const Eigen::Matrix4d& X_BG, int candid
   }
   mechanics::GraspInput input;
   input.contacts = g.contacts;
-  input.model = options_.contact_model;
-  if (r.inferred_contacts > 0 && options_.inferred == InferredPolicy::kPenalize) {
-    input.model.friction_coefficient *= options_.inferred_friction_factor;
-    input.model.torsional_friction_coefficient_m *= options_.inferred_friction_factor;
-  }
+  input.model = ContactModelFor(r.inferred_contacts);
   r.object = ObjectCluster(g.contacts.empty() ? Eigen::Vector3d(X_BG.block<3, 1>(0, 3)) : g.contacts[0].position);
   input.center = r.object < 0 ? object_centroid_ : cluster_centroids_[static_cast<size_t>(r.object)];
   mechanics::ExternalWrench gravity;

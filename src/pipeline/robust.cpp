@@ -158,7 +158,7 @@ RobustResult EvaluateRobust(const Evaluator& evaluator, const GraspResult& nomin
   const Eigen::Vector3d center = evaluator.ObjectCenter(p_ref);
   const Eigen::Vector3d gravity = evaluator.gravity_mps2();
   const double limit_n = evaluator.max_grip_force_n();
-  const mechanics::ContactModel& model = eo.contact_model;
+  const mechanics::ContactModel seen_model = evaluator.ContactModelFor(0);
   const bool pose_noise = options.pose_sigma_m > 0.0 || options.pose_sigma_rad > 0.0;
   const std::uint64_t grasp_seed = DeriveSeed(
       options.seed, static_cast<std::uint64_t>(static_cast<std::int64_t>(nominal.candidate_index)));
@@ -207,6 +207,11 @@ RobustResult EvaluateRobust(const Evaluator& evaluator, const GraspResult& nomin
                           c.inward_normal.normalized();
       }
     }
+    // A sample touching completed surface is held to the nominal rule for it.
+    int inferred = 0;
+    if (evaluator.has_inferred_points())
+      for (const mechanics::Contact& c : input.contacts) inferred += evaluator.IsObserved(c.position) ? 0 : 1;
+    const mechanics::ContactModel model = inferred > 0 ? evaluator.ContactModelFor(inferred) : seen_model;
     input.model = model;
     if (model.friction_coefficient > 0.0 && options.mu_sigma > 0.0) {
       const double mu = std::max(0.0, model.friction_coefficient + options.mu_sigma * z_mu);

@@ -17,6 +17,7 @@
 #include "graspeval/pipeline/evaluator.hpp"
 #include "graspeval/pipeline/pictures.hpp"
 #include "graspeval/pipeline/prepare.hpp"
+#include "graspeval/pipeline/robust.hpp"
 #include "graspeval/pipeline/scenes.hpp"
 #include "pipeline_test_util.hpp"
 #include "test_util.hpp"
@@ -280,6 +281,45 @@ TEST(InferredPolicy, PenalizeMakesInferredGraspsHoldWithLessFriction) {
   EXPECT_GT(checked, 0);
   EXPECT_GT(lost, 0) << "some grasps on the completed back hold only with the full friction";
   EXPECT_LT(less.result.summary.holding, full.result.summary.holding);
+}
+
+// The robust estimate applies the same rule per sample: with every sigma 0 it
+// returns the nominal verdict, also for grasps on completed surface that hold
+// only with the full friction.
+TEST(InferredPolicy, RobustEstimateWithoutNoiseKeepsTheNominalVerdictOnCompletedSurface) {
+  pipeline::PrepareOptions po;
+  po.completion.method = perception::CompletionMethod::kAuto;
+  pipeline::EvaluatorOptions eo;
+  eo.num_threads = 2;
+  const pipeline::Evaluator ev(pipeline::PrepareScene(Can().cloud, po), collision::GripperPreset("franka_panda"),
+                               eo);
+  ASSERT_TRUE(ev.has_inferred_points());
+  pipeline::RankOptions ro;
+  ro.sampling.num_samples = 600;
+  ro.keep_rejected = true;
+  ro.min_separation_m = 0.0;
+  const pipeline::RankResult ranked = ev.Rank(ro);
+  pipeline::RobustOptions exact;
+  exact.samples = 4;
+  exact.pose_sigma_m = exact.pose_sigma_rad = exact.mu_sigma = exact.com_sigma_m = 0.0;
+  pipeline::RobustWorkspace ws;
+  int inferred_ok = 0, inferred_cannot_hold = 0;
+  for (const pipeline::GraspResult& g : ranked.grasps) {
+    if (g.inferred_contacts == 0) continue;
+    const bool ok = g.status == pipeline::GraspStatus::kOk;
+    if (!ok && g.status != pipeline::GraspStatus::kCannotHold) continue;
+    const pipeline::RobustResult r = pipeline::EvaluateRobust(ev, g, exact, ws);
+    EXPECT_EQ(r.p_hold, ok ? 1.0 : 0.0) << g.candidate_index;
+    (ok ? inferred_ok : inferred_cannot_hold)++;
+  }
+  EXPECT_GT(inferred_ok, 0);
+  EXPECT_GT(inferred_cannot_hold, 0);
+  // The same model as the nominal evaluation.
+  const mechanics::ContactModel seen = ev.ContactModelFor(0), guessed = ev.ContactModelFor(1);
+  EXPECT_EQ(seen.friction_coefficient, eo.contact_model.friction_coefficient);
+  EXPECT_DOUBLE_EQ(guessed.friction_coefficient, 0.8 * eo.contact_model.friction_coefficient);
+  EXPECT_DOUBLE_EQ(guessed.torsional_friction_coefficient_m,
+                   0.8 * eo.contact_model.torsional_friction_coefficient_m);
 }
 
 TEST(InferredPolicy, BadFactorIsRejected) {

@@ -270,6 +270,13 @@ class Evaluator {
   /// Whether the object point nearest p_B was seen by the sensor (true when
   /// no object point is within a cell).
   bool IsObserved(const Eigen::Vector3d& p_B) const;
+  /// The contact model a grasp with this many inferred contacts is evaluated
+  /// with: options().contact_model, with the friction and torsional
+  /// coefficients scaled by inferred_friction_factor when inferred_contacts > 0
+  /// and the policy is kPenalize. The robust estimates use it per sample.
+  mechanics::ContactModel ContactModelFor(int inferred_contacts) const;
+  /// Whether the scene has completed (unobserved) object points at all.
+  bool has_inferred_points() const { return has_inferred_points_; }
 
   const EvaluatorOptions& options() const { return options_; }
   /// True when the Evaluator holds a multi-finger hand.
@@ -326,6 +333,7 @@ class Evaluator {
   Eigen::Matrix3Xd object_points_;               // finite points off the support plane
   std::vector<int> cluster_of_point_;            // per object point
   std::vector<std::uint8_t> object_observed_;    // per object point: seen by the sensor
+  bool has_inferred_points_ = false;
   std::vector<int> cluster_of_input_;            // per input point (-1: table or not finite)
   std::vector<char> large_cluster_;              // per cluster: at least kMinSampledObjectPoints points
   int num_large_clusters_ = 0;
