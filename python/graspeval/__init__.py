@@ -75,6 +75,10 @@ def prepare_scene(source, **options):
     threads: threads of the normal, silhouette and completion passes (the result does not depend on it).
     snap_normals_to_primitives: observed points on an accepted primitive take
         its normal (estimated normals blend two faces at a box's edges).
+    max_occluded_fraction: an unorganized cloud whose viewpoint lies outside its
+        bounds is a single view unless more than this share of its points lies
+        behind others as seen from the viewpoint (then it is fused: outward
+        normals, no completion, approaches all round; scene.fused), [0, 1].
     seed: RANSAC, completion and mesh sampling.
 
     Every option defaults to the C++ default (pipeline::PrepareOptions); an

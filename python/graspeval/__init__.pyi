@@ -56,6 +56,9 @@ class PreparedScene:
     support_plane: Optional[Dict[str, Any]]
     viewpoint: List[float]
     single_view: bool
+    fused: bool
+    occluded_fraction: float
+    normals_reoriented: bool
     from_mesh: bool
     normals_estimated: bool
     num_points: int

@@ -830,6 +830,15 @@ normals, the support plane, the collision scene and the viewpoint.)doc")
       .def_property_readonly("single_view",
                              [](const PyScene& s) { return s.prepared->single_view; })
       .def_property_readonly("from_mesh", [](const PyScene& s) { return s.prepared->from_mesh; })
+      .def_property_readonly("fused", [](const PyScene& s) { return s.prepared->fused; },
+                             "viewpoint outside the bounds, but the points hide more than "
+                             "max_occluded_fraction of themselves from it (a fused or whole-object cloud)")
+      .def_property_readonly("occluded_fraction",
+                             [](const PyScene& s) { return s.prepared->occluded_fraction; },
+                             "share of the points behind others as seen from the viewpoint (NaN: not measured)")
+      .def_property_readonly("normals_reoriented",
+                             [](const PyScene& s) { return s.prepared->normals_reoriented; },
+                             "the input's normals all faced the viewpoint on a fused cloud and were oriented outward")
       .def_property_readonly("normals_estimated",
                              [](const PyScene& s) { return s.prepared->normals_estimated; })
       .def_property_readonly("num_points", [](const PyScene& s) { return s.prepared->num_points; })
@@ -879,7 +888,7 @@ normals, the support plane, the collision scene and the viewpoint.)doc")
          double plane_min_inlier_fraction, double plane_band_m, bool correct_silhouettes,
          int mesh_sample_points, std::uint64_t seed, const std::string& completion,
          double cluster_tolerance_m, double max_completed_extent_m, int threads,
-         bool snap_normals_to_primitives, const py::kwargs& unknown) {
+         bool snap_normals_to_primitives, double max_occluded_fraction, const py::kwargs& unknown) {
         RejectUnknownOptions("prepare_scene", unknown);
         pipeline::PrepareOptions o;
         o.completion.method = NamedEnum<perception::CompletionMethod>(
@@ -893,6 +902,7 @@ normals, the support plane, the collision scene and the viewpoint.)doc")
         o.normals.num_threads = threads;
         o.silhouette.num_threads = threads;
         o.snap_normals_to_primitives = snap_normals_to_primitives;
+        o.max_occluded_fraction = max_occluded_fraction;
         if (!viewpoint.is_none()) o.viewpoint_B = Vector3Arg(viewpoint, "viewpoint");
         o.detect_plane = detect_plane;
         o.plane_ransac_distance_m = plane_ransac_distance_m;
@@ -930,7 +940,8 @@ normals, the support plane, the collision scene and the viewpoint.)doc")
       py::arg("cluster_tolerance_m") = po.cluster_tolerance_m,
       py::arg("max_completed_extent_m") = po.max_completed_extent_m,
       py::arg("threads") = po.num_threads,
-      py::arg("snap_normals_to_primitives") = po.snap_normals_to_primitives);
+      py::arg("snap_normals_to_primitives") = po.snap_normals_to_primitives,
+      py::arg("max_occluded_fraction") = po.max_occluded_fraction);
 
   // ------------------------------------------------------------ Result
   py::class_<PyResult>(m, "Result", R"doc(

@@ -26,6 +26,7 @@
 #include <pcl/sample_consensus/sac_model_plane.h>
 #include <pcl/sample_consensus/sac_model_sphere.h>
 
+#include "range_image.hpp"
 #include "util/usable_point.hpp"
 
 namespace graspeval::perception {
@@ -971,93 +972,7 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
 // ---------------------------------------------------------------------------
 // Symmetry.
 
-// Minimum range per angular bin of the observed points as seen from the
-// viewpoint (a virtual range image around the mean view ray).
-class RangeImage {
- public:
-  enum Class { kFront, kOutside, kCoincident, kBehind };
-
-  RangeImage(const Cluster& c, double bin_rad) : v_(c.viewpoint) {
-    z_ = (c.centroid - v_).normalized();
-    x_ = Perpendicular(z_);
-    y_ = z_.cross(x_);
-    const int n = c.size();
-    std::vector<double> u(static_cast<std::size_t>(n)), w(static_cast<std::size_t>(n));
-    double u0 = std::numeric_limits<double>::infinity(), u1 = -u0, w0 = u0, w1 = -u0;
-    for (int i = 0; i < n; ++i) {
-      const Vec3 d = c.p.col(i) - v_;
-      const double dz = std::max(d.dot(z_), 1e-12);
-      u[std::size_t(i)] = d.dot(x_) / dz;
-      w[std::size_t(i)] = d.dot(y_) / dz;
-      u0 = std::min(u0, u[std::size_t(i)]);
-      u1 = std::max(u1, u[std::size_t(i)]);
-      w0 = std::min(w0, w[std::size_t(i)]);
-      w1 = std::max(w1, w[std::size_t(i)]);
-    }
-    // About two point spacings: the bounding box overstates the silhouette's
-    // area, so 1.5 sqrt(area / n) gives roughly 3-4 points a bin.
-    bin_ = bin_rad > 0 ? bin_rad
-                       : 1.5 * std::sqrt(std::max((u1 - u0) * (w1 - w0), 1e-12) / std::max(n, 1));
-    bin_ = std::max(bin_, std::max(u1 - u0, w1 - w0) / 1024);  // bounded image size
-    const int margin = 2;
-    u0_ = u0 - margin * bin_;
-    w0_ = w0 - margin * bin_;
-    cols_ = int(std::ceil((u1 - u0) / bin_)) + 2 * margin + 1;
-    rows_ = int(std::ceil((w1 - w0) / bin_)) + 2 * margin + 1;
-    const float inf = std::numeric_limits<float>::infinity();
-    min_.assign(std::size_t(cols_) * std::size_t(rows_), inf);
-    for (int i = 0; i < n; ++i) {
-      const int b = Bin(u[std::size_t(i)], w[std::size_t(i)]);
-      if (b >= 0)
-        min_[std::size_t(b)] = std::min(min_[std::size_t(b)], float((c.p.col(i) - v_).norm()));
-    }
-    // Bins left empty inside the silhouette by sparse sampling take their
-    // neighbours' minimum; only bins with no observed neighbour are outside.
-    near_ = min_;
-    for (int r = 0; r < rows_; ++r)
-      for (int q = 0; q < cols_; ++q) {
-        float m = inf;
-        for (int dr = -1; dr <= 1; ++dr)
-          for (int dq = -1; dq <= 1; ++dq) {
-            const int rr = r + dr, qq = q + dq;
-            if (rr >= 0 && rr < rows_ && qq >= 0 && qq < cols_)
-              m = std::min(m, min_[std::size_t(rr * cols_ + qq)]);
-          }
-        near_[std::size_t(r * cols_ + q)] = m;
-      }
-  }
-
-  Class Classify(const Vec3& q, double tol, double* behind_m) const {
-    *behind_m = 0;
-    const Vec3 d = q - v_;
-    const double dz = d.dot(z_);
-    if (!(dz > 1e-9)) return kOutside;
-    const int b = Bin(d.dot(x_) / dz, d.dot(y_) / dz);
-    if (b < 0) return kOutside;
-    const float own = min_[std::size_t(b)];
-    const double ref = std::isfinite(own) ? double(own) : double(near_[std::size_t(b)]);
-    if (!std::isfinite(ref)) return kOutside;
-    const double range = d.norm();
-    if (range < ref - tol) return kFront;
-    if (range > ref + tol) {
-      *behind_m = range - ref;
-      return kBehind;
-    }
-    return kCoincident;
-  }
-
- private:
-  int Bin(double u, double w) const {
-    const double fu = (u - u0_) / bin_, fw = (w - w0_) / bin_;
-    if (!(fu >= 0 && fw >= 0 && fu < cols_ && fw < rows_)) return -1;
-    return int(fw) * cols_ + int(fu);
-  }
-
-  Vec3 v_, x_, y_, z_;
-  double bin_ = 0, u0_ = 0, w0_ = 0;
-  int cols_ = 0, rows_ = 0;
-  std::vector<float> min_, near_;
-};
+using internal::RangeImage;
 
 Vec3 Mirror(const Vec3& p, const Vec3& m, double offset) { return p - 2 * (m.dot(p) + offset) * m; }
 
@@ -1106,7 +1021,7 @@ double Quantile(std::vector<double> v, double q) {
 }
 
 Fit CompleteBySymmetry(const Cluster& c, const CompletionOptions& o) {
-  const RangeImage image(c, o.visibility_bin_rad);
+  const RangeImage image(c.p, c.centroid, c.viewpoint, o.visibility_bin_rad);
   const std::vector<int> subset = Subset(c.size(), o.max_score_points, StageSeed(o.seed, 6));
 
   // Candidate planes m . (p - centroid) = s. With a support plane, m is
@@ -1394,7 +1309,7 @@ MirrorScore ScoreMirrorPlane(PointsView points, NormalsView normals,
         "ScoreMirrorPlane: plane must have a finite non-zero normal and a finite offset");
   const Cluster c = MakeCluster(points, normals, viewpoint_B, std::nullopt, "ScoreMirrorPlane");
   if (c.size() == 0) return MirrorScore{};
-  const RangeImage image(c, options.visibility_bin_rad);
+  const RangeImage image(c.p, c.centroid, c.viewpoint, options.visibility_bin_rad);
   std::vector<int> all(std::size_t(c.size()));
   std::iota(all.begin(), all.end(), 0);
   return Score(c, image, all, plane_normal / len, plane_offset_m / len, options);

@@ -8,8 +8,10 @@
 
 #include <Eigen/Geometry>
 
-#include "util/point_grid.hpp"
+#include "perception/range_image.hpp"
 #include "perception/threads.hpp"
+#include "util/point_grid.hpp"
+#include "util/usable_point.hpp"
 
 namespace graspeval::perception {
 namespace {
@@ -183,6 +185,34 @@ SilhouetteResult CorrectSilhouetteNormals(Cloud* cloud, const Eigen::Vector3d& v
     ++result.corrected;
   }
   return result;
+}
+
+double OccludedFraction(PointsView points, const Eigen::Vector3d& viewpoint_B, double tolerance_m,
+                        double tolerance_rel) {
+  if (!viewpoint_B.allFinite()) throw std::invalid_argument("OccludedFraction: viewpoint_B is not finite");
+  if (!(tolerance_m >= 0.0) || !(tolerance_rel >= 0.0) || !std::isfinite(tolerance_m) ||
+      !std::isfinite(tolerance_rel))
+    throw std::invalid_argument("OccludedFraction: tolerances must be finite and >= 0");
+  std::vector<Eigen::Index> use;
+  use.reserve(static_cast<size_t>(points.cols()));
+  for (Eigen::Index i = 0; i < points.cols(); ++i)
+    if (::graspeval::internal::UsablePoint(points.col(i)) && (points.col(i) - viewpoint_B).norm() > 0.0)
+      use.push_back(i);
+  if (use.size() < 2) return 0.0;
+  Eigen::Matrix3Xd p(3, static_cast<Eigen::Index>(use.size()));
+  for (size_t j = 0; j < use.size(); ++j) p.col(static_cast<Eigen::Index>(j)) = points.col(use[j]);
+  const Eigen::Vector3d centroid = p.rowwise().mean();
+  if (!((centroid - viewpoint_B).norm() > 0.0)) return 0.0;
+  const internal::RangeImage image(p, centroid, viewpoint_B, 0.0);
+  long behind = 0;
+  for (Eigen::Index j = 0; j < p.cols(); ++j) {
+    const double range = (p.col(j) - viewpoint_B).norm();
+    double by = 0.0;
+    if (image.Classify(p.col(j), std::max(tolerance_m, tolerance_rel * range), &by) ==
+        internal::RangeImage::kBehind)
+      ++behind;
+  }
+  return static_cast<double>(behind) / static_cast<double>(p.cols());
 }
 
 }  // namespace graspeval::perception

@@ -133,7 +133,9 @@ Evaluator::Evaluator(const PreparedScene& prepared, collision::MultiFingerHand h
     : Evaluator(prepared.scene ? *prepared.scene
                                : throw std::invalid_argument("Evaluator: the prepared scene has no collision scene"),
                 std::move(hand), prepared.cloud.points, prepared.cloud.normals, options, prepared.viewpoint_B,
-                prepared.observed.empty() ? nullptr : &prepared.observed) {}
+                prepared.observed.empty() ? nullptr : &prepared.observed) {
+  all_round_approaches_ = prepared.fused;
+}
 
 const collision::ParallelJawGripper& Evaluator::gripper() const {
   if (hand_) throw std::logic_error("Evaluator::gripper(): this Evaluator holds a multi-finger hand");
@@ -204,7 +206,9 @@ Evaluator::Evaluator(const PreparedScene& prepared, collision::ParallelJawGrippe
                                : throw std::invalid_argument("Evaluator: the prepared scene has no collision scene"),
                 std::move(gripper), prepared.cloud.points, prepared.cloud.normals,
                 options, prepared.viewpoint_B,
-                prepared.observed.empty() ? nullptr : &prepared.observed) {}
+                prepared.observed.empty() ? nullptr : &prepared.observed) {
+  all_round_approaches_ = prepared.fused;
+}
 
 Eigen::Vector3d Evaluator::ObjectCenter(const Eigen::Vector3d& p_B) const {
   const int cluster = ObjectCluster(p_B);
@@ -524,11 +528,13 @@ RankResult Evaluator::Rank(const RankOptions& options, const ProgressCallback& p
   sampling.num_threads = options_.num_threads;
   // Contacts towards the fingertips, 3 mm inside the pad's edge.
   sampling.tcp_offset_m = -std::max(0.0, 0.5 * gripper_.pad_height_m - 0.003);
-  // A viewpoint inside the object's bounds (object-centred clouds, meshes) says
-  // nothing about where the gripper can come from: approaches all round.
+  // A viewpoint inside the object's bounds (object-centred clouds, meshes), or
+  // a fused cloud seen from outside, says nothing about where the gripper can
+  // come from: approaches all round.
   if (object_points_.cols() > 0) {
     const Eigen::Vector3d lo = object_points_.rowwise().minCoeff(), hi = object_points_.rowwise().maxCoeff();
-    if ((viewpoint_.array() >= lo.array()).all() && (viewpoint_.array() <= hi.array()).all()) {
+    if (all_round_approaches_ ||
+        ((viewpoint_.array() >= lo.array()).all() && (viewpoint_.array() <= hi.array()).all())) {
       sampling.num_approach_angles = std::max(sampling.num_approach_angles, 8);
       const int n = sampling.num_approach_angles;
       sampling.approach_spread_rad = M_PI * (n - 1) / n;

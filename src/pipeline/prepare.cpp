@@ -220,6 +220,8 @@ void PrepareOptions::Validate() const {
     bad("cluster_tolerance_m", "must be finite and > 0");
   if (!(max_completed_extent_m > 0.0) || !std::isfinite(max_completed_extent_m))
     bad("max_completed_extent_m", "must be finite and > 0");
+  if (!(max_occluded_fraction >= 0.0 && max_occluded_fraction <= 1.0))
+    bad("max_occluded_fraction", "must be in [0, 1]");
   if (num_threads < 1 || num_threads > 256) bad("num_threads", "must be in [1, 256]");
   if (mesh_sample_points < 10 || mesh_sample_points > 10'000'000)
     bad("mesh_sample_points", "must be in [10, 1e7]");
@@ -245,15 +247,37 @@ PreparedScene PrepareScene(Cloud cloud, const PrepareOptions& options) {
   cloud.viewpoint = out.viewpoint_B;
 
   auto t = Clock::now();
+  if (out.single_view && !cloud.organized()) {
+    out.occluded_fraction = perception::OccludedFraction(cloud.points, out.viewpoint_B);
+    if (out.occluded_fraction > options.max_occluded_fraction) {
+      out.single_view = false;
+      out.fused = true;
+    }
+  }
   if (!cloud.has_normals()) {
     perception::NormalOptions no = options.normals;
     no.viewpoint = out.viewpoint_B;
+    if (out.fused && no.orientation == perception::NormalOrientation::kAuto)
+      no.orientation = perception::NormalOrientation::kOutward;
     cloud = perception::WithNormals(cloud, no);
     out.normals_estimated = true;
     if (options.correct_silhouettes && out.single_view)
       out.silhouette_corrected =
           perception::CorrectSilhouetteNormals(&cloud, out.viewpoint_B, options.silhouette)
               .corrected;
+  } else if (out.fused) {
+    long usable = 0, facing = 0;
+    for (Eigen::Index i = 0; i < cloud.size(); ++i) {
+      const Eigen::Vector3d n = cloud.normals.col(i);
+      if (!cloud.points.col(i).allFinite() || !n.allFinite() || !(n.norm() > 0.0)) continue;
+      ++usable;
+      if (n.dot(out.viewpoint_B - cloud.points.col(i)) >= 0.0) ++facing;
+    }
+    if (usable > 0 && facing >= 0.95 * static_cast<double>(usable)) {
+      perception::OrientNormals(cloud.points, &cloud.normals, perception::NormalOrientation::kOutward,
+                                out.viewpoint_B);
+      out.normals_reoriented = true;
+    }
   }
   out.timings.normals_s = Since(t);
 

@@ -42,6 +42,9 @@ std::vector<Recording> Recordings() {
       // A segmented carton seen from one corner: pairs across its silhouettes.
       {"milk_object", cloud("clouds/objects/pcl_milk_color.pcd"), true},
       {"krylon_object", cloud("clouds/objects/gpd_krylon.pcd"), true},
+      // The Stanford bunny merged from all sides, its normals oriented towards
+      // a VIEWPOINT outside it: taken as fused, its normals oriented outward.
+      {"bunny_scan", cloud("clouds/objects/pcl_bun0.pcd"), true},
       // A tote filled to the rim: no support plane is in view, so gravity is
       // the camera's +y guess, about 35 degrees off, and 0 to 5 of 2,000
       // candidates hold depending on the seed.
@@ -98,6 +101,31 @@ TEST_P(RealRecording, RanksWithContactsOnTheSurfaceAndNoneOnThePlane) {
       }
     }
   }
+}
+
+// The bunny scan hides half of its points from its VIEWPOINT 0 0 0: a fused
+// cloud, whose file normals (all facing that viewpoint, so inward on the far
+// side) are oriented outward; the CLI's loader and the library agree.
+TEST(RealRecordingBunny, TheMergedScanIsFusedWithOutwardNormals) {
+  cli::SceneInput in;
+  in.cloud = RealData("clouds/objects/pcl_bun0.pcd");
+  const cli::LoadedScene loaded = cli::LoadScene(in, cli::LoadOptions{});
+  const pipeline::PreparedScene& scene = loaded.prepared;
+  EXPECT_FALSE(scene.single_view);
+  EXPECT_TRUE(scene.fused);
+  EXPECT_TRUE(scene.normals_reoriented);
+  EXPECT_GT(scene.occluded_fraction, 0.4);
+  EXPECT_EQ(scene.num_inferred, 0);
+  const Eigen::Vector3d c = scene.cloud.points.rowwise().mean();
+  long outward = 0, n = 0;
+  for (Eigen::Index i = 0; i < scene.cloud.size(); ++i) {
+    if (!scene.cloud.normals.col(i).allFinite()) continue;
+    ++n;
+    outward += scene.cloud.normals.col(i).dot(scene.cloud.points.col(i) - c) > 0.0;
+  }
+  // Away from the centroid: 20% of the file's normals, 82% after the
+  // orientation (the ears and the concave neck face their own way).
+  EXPECT_GT(double(outward) / double(n), 0.75);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllRecordings, RealRecording, ::testing::ValuesIn(Recordings()),

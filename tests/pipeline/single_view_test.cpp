@@ -251,6 +251,121 @@ TEST(PrepareScene, RejectsAViewpointInsideTheSceneAndTooFewPoints) {
   EXPECT_THROW(pipeline::PrepareScene(can, o), std::invalid_argument);
 }
 
+// A whole sphere of radius r about c, seen from the origin: n points on a
+// Fibonacci lattice with their outward normals, or, with towards_viewpoint,
+// every normal flipped to face the origin (as PCL orients the normals of any
+// cloud towards its VIEWPOINT, whole objects included).
+Cloud WholeSphere(const Eigen::Vector3d& c, double r, int n, bool towards_viewpoint) {
+  Cloud s;
+  s.points.resize(3, n);
+  s.normals.resize(3, n);
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - 2.0 * (i + 0.5) / n, rho = std::sqrt(1.0 - z * z), a = golden * i;
+    const Eigen::Vector3d u(rho * std::cos(a), rho * std::sin(a), z);
+    s.points.col(i) = c + r * u;
+    s.normals.col(i) = towards_viewpoint && u.dot(-s.points.col(i)) < 0.0 ? Eigen::Vector3d(-u) : u;
+  }
+  s.viewpoint = Eigen::Vector3d::Zero();
+  return s;
+}
+
+double OutwardShare(const Cloud& cloud, const Eigen::Vector3d& c, long count) {
+  long out = 0;
+  for (long i = 0; i < count; ++i) out += cloud.normals.col(i).dot(cloud.points.col(i) - c) > 0.0;
+  return double(out) / double(count);
+}
+
+TEST(OccludedFraction, SingleViewsHideNothingAndWholeObjectsHalf) {
+  Eigen::Matrix3Xd truth;
+  const Cloud can = Segmented(Can(false), &truth);
+  EXPECT_LT(perception::OccludedFraction(can.points, Eigen::Vector3d::Zero()), 0.01);
+  const Cloud sphere = WholeSphere({0.05, -0.02, 0.6}, 0.05, 4000, false);
+  const double hidden = perception::OccludedFraction(sphere.points, Eigen::Vector3d::Zero());
+  EXPECT_GT(hidden, 0.4);
+  EXPECT_LT(hidden, 0.6);
+  // Non-finite points are left out; too few points hide nothing.
+  Eigen::Matrix3Xd with_nan = sphere.points;
+  with_nan.col(3).setConstant(std::nan(""));
+  EXPECT_NEAR(perception::OccludedFraction(with_nan, Eigen::Vector3d::Zero()), hidden, 0.01);
+  EXPECT_EQ(perception::OccludedFraction(sphere.points.leftCols(1), Eigen::Vector3d::Zero()), 0.0);
+  EXPECT_THROW(perception::OccludedFraction(sphere.points, Eigen::Vector3d(0, 0, std::nan(""))),
+               std::invalid_argument);
+  EXPECT_THROW(perception::OccludedFraction(sphere.points, Eigen::Vector3d::Zero(), -1.0), std::invalid_argument);
+}
+
+// A whole object whose viewpoint lies outside it is fused, not a single view:
+// normals that were oriented towards the viewpoint are oriented outward again,
+// estimated ones come out outward, nothing is completed, and the Evaluator
+// takes approaches from all round.
+TEST(PrepareScene, AWholeObjectSeenFromOutsideIsFused) {
+  const Eigen::Vector3d c(0.05, -0.02, 0.6);
+  const Cloud towards = WholeSphere(c, 0.03, 3000, true);
+  ASSERT_LT(OutwardShare(towards, c, towards.size()), 0.6);
+  pipeline::PrepareOptions po;
+  po.detect_plane = false;
+  const pipeline::PreparedScene fused = pipeline::PrepareScene(towards, po);
+  EXPECT_FALSE(fused.single_view);
+  EXPECT_TRUE(fused.fused);
+  EXPECT_TRUE(fused.normals_reoriented);
+  EXPECT_GT(fused.occluded_fraction, 0.3);  // the rim within the 5 mm tolerance counts as seen
+  EXPECT_EQ(fused.num_inferred, 0);
+  EXPECT_GT(OutwardShare(fused.cloud, c, towards.size()), 0.97);
+
+  Cloud bare = towards;
+  bare.normals.resize(3, 0);
+  const pipeline::PreparedScene estimated = pipeline::PrepareScene(bare, po);
+  EXPECT_TRUE(estimated.fused);
+  EXPECT_TRUE(estimated.normals_estimated);
+  EXPECT_FALSE(estimated.normals_reoriented);
+  EXPECT_GT(OutwardShare(estimated.cloud, c, bare.size()), 0.97);
+
+  // Outward file normals on a fused cloud are kept as they are.
+  const Cloud outward = WholeSphere(c, 0.03, 3000, false);
+  const pipeline::PreparedScene kept = pipeline::PrepareScene(outward, po);
+  EXPECT_TRUE(kept.fused);
+  EXPECT_FALSE(kept.normals_reoriented);
+  EXPECT_EQ(kept.cloud.normals, outward.normals);
+
+  // With the test off the same cloud is a single view, its normals as given.
+  pipeline::PrepareOptions as_view = po;
+  as_view.max_occluded_fraction = 1.0;
+  const pipeline::PreparedScene view = pipeline::PrepareScene(towards, as_view);
+  EXPECT_TRUE(view.single_view);
+  EXPECT_FALSE(view.fused);
+  EXPECT_EQ(view.cloud.normals, towards.normals);
+  as_view.max_occluded_fraction = 1.5;
+  EXPECT_THROW(pipeline::PrepareScene(towards, as_view), std::invalid_argument);
+
+  // A segmented single view stays one.
+  Eigen::Matrix3Xd truth;
+  const pipeline::PreparedScene can = pipeline::PrepareScene(Segmented(Can(false), &truth));
+  EXPECT_TRUE(can.single_view);
+  EXPECT_FALSE(can.fused);
+  EXPECT_LT(can.occluded_fraction, 0.01);
+
+  // Approaches: from the sensor's side only on the single view, from all
+  // round (some from behind the sphere) on the fused one.
+  pipeline::EvaluatorOptions eo;
+  eo.num_threads = 2;
+  pipeline::RankOptions ro;
+  ro.sampling.num_samples = 400;
+  ro.keep_rejected = true;
+  ro.min_separation_m = 0.0;
+  auto from_behind = [&](const pipeline::PreparedScene& p) {
+    const pipeline::RankResult r = pipeline::Evaluator(p, collision::GripperPreset("franka_panda"), eo).Rank(ro);
+    int n = 0;
+    for (const pipeline::GraspResult& g : r.grasps) n += g.X_BG.block<3, 1>(0, 2).dot(c.normalized()) < -0.3;
+    return std::make_pair(n, static_cast<int>(r.grasps.size()));
+  };
+  const auto [behind_fused, all_fused] = from_behind(fused);
+  const auto [behind_view, all_view] = from_behind(view);
+  ASSERT_GT(all_fused, 0);
+  ASSERT_GT(all_view, 0);
+  EXPECT_GT(behind_fused, all_fused / 10);
+  EXPECT_EQ(behind_view, 0);
+}
+
 // Grasps that close across the can and hold on its true shape: the contact
 // line perpendicular to the can's axis (within 17 degrees) and a chord whose
 // true normals lie inside the mu = 0.5 cone, i.e. passing within

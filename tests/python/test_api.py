@@ -98,6 +98,21 @@ def test_prepare_scene_options_reach_the_library():
         graspeval.prepare_scene(BOX_SCENE, viewpoint=np.mean(graspeval.read_cloud(BOX_SCENE).points, axis=0))
     with pytest.raises(ValueError, match="plane_band_m"):
         graspeval.prepare_scene(BOX_SCENE, plane_band_m=-1.0)
+    with pytest.raises(ValueError, match="max_occluded_fraction"):
+        graspeval.prepare_scene(BOX_SCENE, max_occluded_fraction=2.0)
+
+
+def test_a_merged_scan_seen_from_outside_is_fused():
+    bunny = realdata("clouds/objects/pcl_bun0.pcd")
+    s = graspeval.prepare_scene(bunny)
+    assert s.fused and not s.single_view and s.normals_reoriented and s.occluded_fraction > 0.4
+    assert s.num_inferred == 0
+    as_view = graspeval.prepare_scene(bunny, max_occluded_fraction=1.0)
+    assert as_view.single_view and not as_view.fused and not as_view.normals_reoriented
+    # An organized frame is a single view without the test.
+    frame = graspeval.prepare_scene(realdata("clouds/scenes/pcl_table_scene_mug_stereo_textured.pcd"),
+                                    completion="none")
+    assert frame.single_view and not frame.fused and np.isnan(frame.occluded_fraction)
     with pytest.raises(ValueError, match="no_such_option: not an option of prepare_scene"):
         graspeval.prepare_scene(BOX_SCENE, no_such_option=1)
 

@@ -31,6 +31,17 @@
 namespace graspeval::cli {
 namespace {
 
+// How the preparation took the input, for --verbose.
+std::string ViewKind(const pipeline::PreparedScene& p) {
+  if (p.from_mesh) return "mesh";
+  if (p.single_view) return "single view";
+  if (!p.fused) return "fused cloud (viewpoint inside its bounds)";
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "fused cloud (%.0f%% of its points hidden from the viewpoint%s)",
+                100.0 * p.occluded_fraction, p.normals_reoriented ? "; its normals oriented outward" : "");
+  return buf;
+}
+
 using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -617,7 +628,7 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
     const pipeline::RankSummary& s = out.result.summary;
     char buf[1024];
     std::snprintf(buf, sizeof(buf),
-                  "%s: %ld points, support plane %s, %d object cluster(s), gravity (%.3f, %.3f, %.3f) m/s^2, max grip force %.0f N\n"
+                  "%s: %ld points, %s, support plane %s, %d object cluster(s), gravity (%.3f, %.3f, %.3f) m/s^2, max grip force %.0f N\n"
                   "  read        %8.4f s\n  normals     %8.4f s\n  plane       %8.4f s\n"
                   "  completion  %8.4f s (%d of %d clusters completed, %ld inferred points)\n  scene       %8.4f s\n"
                   "  setup       %8.4f s (object clusters)\n  sampling    %8.4f s\n"
@@ -625,7 +636,8 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
                   "  evaluation  %8.4f s wall, %d thread(s), %.0f candidates/s\n"
                   "  ranking     %8.4f s wall (sampling + evaluation + ordering), %.0f candidates/s\n"
                   "  robust      %8.4f s wall\n  write       %8.4f s\n  total       %8.4f s\n",
-                  scene.label.c_str(), static_cast<long>(prepared.cloud.size()), prepared.support_plane ? "found" : "none",
+                  scene.label.c_str(), static_cast<long>(prepared.cloud.size()), ViewKind(prepared).c_str(),
+                  prepared.support_plane ? "found" : "none",
                   evaluator.num_object_clusters(), evaluator.gravity_mps2().x(), evaluator.gravity_mps2().y(),
                   evaluator.gravity_mps2().z(), evaluator.max_grip_force_n(), scene.read_s, prepared.timings.normals_s, prepared.timings.plane_s,
                   prepared.timings.completion_s, info.completion.value("clusters_completed", 0),

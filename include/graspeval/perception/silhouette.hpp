@@ -86,4 +86,16 @@ struct SilhouetteResult {
 SilhouetteResult CorrectSilhouetteNormals(Cloud* cloud, const Eigen::Vector3d& viewpoint_B,
                                           const SilhouetteOptions& options = {});
 
+/// Whether a cloud is a single view: the share of its usable points that lie
+/// behind other points as seen from `viewpoint_B`, in a virtual range image
+/// of about two point spacings a bin (a point is behind when its range exceeds
+/// its bin's nearest by more than max(tolerance_m, tolerance_rel * range)).
+/// A single view hides almost none of its points (under 0.3% on the shared
+/// recordings); a whole object or a fused cloud seen from outside hides about
+/// half (0.50 for the shared Stanford bunny scan). 0 for fewer than 2 usable
+/// points. Throws std::invalid_argument on a non-finite viewpoint or negative
+/// tolerances.
+double OccludedFraction(PointsView points, const Eigen::Vector3d& viewpoint_B, double tolerance_m = 0.005,
+                        double tolerance_rel = 0.02);
+
 }  // namespace graspeval::perception

@@ -334,6 +334,7 @@ class Evaluator {
   std::vector<int> cluster_of_point_;            // per object point
   std::vector<std::uint8_t> object_observed_;    // per object point: seen by the sensor
   bool has_inferred_points_ = false;
+  bool all_round_approaches_ = false;  // PreparedScene::fused
   std::vector<int> cluster_of_input_;            // per input point (-1: table or not finite)
   std::vector<char> large_cluster_;              // per cluster: at least kMinSampledObjectPoints points
   int num_large_clusters_ = 0;

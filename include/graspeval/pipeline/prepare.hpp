@@ -22,13 +22,20 @@
 //     -> the collision scene (point grid, or the mesh's BVH)
 //
 // A single view is a cloud whose viewpoint lies outside the bounding box of its
-// points; a viewpoint inside (object-centred fused clouds) gets outward normals
-// and no silhouette step. Frames: {B}, SI units; normals point out of the object.
+// points and, when unorganized, whose points do not hide one another as seen
+// from it (perception::OccludedFraction at most max_occluded_fraction). Other
+// clouds are fused (object-centred, or whole objects seen from outside, such
+// as a scan merged from all sides): outward normals, no silhouette step, no
+// completion, and approaches from all round. File normals of a fused cloud
+// that all face the viewpoint (oriented towards it, PCL's default) would point
+// into the object on its far side: they are oriented outward again.
+// Frames: {B}, SI units; normals point out of the object.
 #pragma once
 
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -58,6 +65,11 @@ struct PrepareOptions {
   /// on single views whose normals were estimated here.
   bool correct_silhouettes = true;
   perception::SilhouetteOptions silhouette;
+  /// An unorganized cloud whose viewpoint lies outside its bounding box is a
+  /// single view unless more than this share of its points lies behind others
+  /// as seen from the viewpoint (perception::OccludedFraction; single views
+  /// hide under 1%, whole objects about half), in [0, 1].
+  double max_occluded_fraction = 0.25;
   /// Look for a support plane (never on meshes).
   bool detect_plane = true;
   double plane_ransac_distance_m = 0.01;  ///< RANSAC inlier distance, metres (> 0)
@@ -134,7 +146,17 @@ struct PreparedScene {
   std::optional<collision::SupportPlane> support_plane;  ///< the support, when accepted
   std::optional<collision::Scene> scene;                 ///< the collision scene (always set)
   Eigen::Vector3d viewpoint_B = Eigen::Vector3d::Zero();
-  bool single_view = false;  ///< viewpoint outside the points' bounding box
+  bool single_view = false;  ///< viewpoint outside the points' bounding box, and not `fused` below
+  /// Viewpoint outside the bounding box, but the points hide more than
+  /// max_occluded_fraction of themselves from it: a fused or whole-object
+  /// cloud (the Evaluator then spreads approaches all round).
+  bool fused = false;
+  /// perception::OccludedFraction of an unorganized cloud whose viewpoint lies
+  /// outside its bounding box; NaN when not measured.
+  double occluded_fraction = std::numeric_limits<double>::quiet_NaN();
+  /// The input's normals all faced the viewpoint on a fused cloud and were
+  /// oriented outward (perception::OrientNormals, kOutward).
+  bool normals_reoriented = false;
   bool from_mesh = false;
   bool normals_estimated = false;  ///< the input had no normals
   long num_points = 0;             ///< finite points
