@@ -165,6 +165,10 @@ TEST(CliRank, BadInputsExit2WithOneLineAndNoOutput) {
   ExpectBadInput("rank --scene box_on_table --gripper franka_panda --gravity 1,2", out, "--gravity");
   ExpectBadInput("rank --scene box_on_table --gripper franka_panda --contact-model sticky", out, "--contact-model");
   ExpectBadInput("rank --scene teapot --gripper franka_panda", out, "teapot");
+  ExpectBadInput("rank --scene box_on_table --gripper franka_panda --max-occluded-fraction 1.5", out,
+                 "--max-occluded-fraction");
+  ExpectBadInput("rank --scene box_on_table --gripper franka_panda --inferred-friction-factor 0", out,
+                 "--inferred-friction-factor");
   ExpectBadInput("rank --gripper franka_panda", out, "exactly one");
   const std::string garbage = TmpPath("garbage.pcd");
   WriteFile(garbage, "this is not a point cloud\n");

@@ -31,6 +31,10 @@ def _compare(py_result, cli_doc):
     # with 0.6 of the friction (0.8 by default puts another grasp in the top 10).
     ("clouds/scenes/pcl_milk_cartoon_all_small_clorox.pcd", 300, 7, 2, ["--inferred-friction-factor", "0.6"],
      {}, {"inferred_friction_factor": 0.6}),
+    # The box scene hides 13% of its points from its viewpoint: fused below 0.13,
+    # else a single view (completed).
+    (BOX_SCENE, 300, 3, 2, ["--max-occluded-fraction", "0.1"], {"max_occluded_fraction": 0.1}, {}),
+    ("clouds/objects/pcl_bun0.pcd", 2000, 1, 2, [], {}, {}),   # fused: outward normals, approaches all round
 ])
 def test_rank_same_as_cli(tmp_path, path, samples, seed, threads, cli_extra, prepare, evaluator):
     ranking = {"min_separation_m": 0.03} if "--min-separation-m" in cli_extra else {}

@@ -320,6 +320,12 @@ void AddPipelineFlags(CLI::App* sub, PipelineFlags* f, bool with_batch_hint) {
                   "Sensor position x,y,z in metres in the cloud frame (default: the PCD VIEWPOINT, else the origin, "
                   "the camera centre of a camera-frame cloud). Normals face it and silhouette normals are turned "
                   "across its rays; it must lie outside the scene");
+  sub->add_option("--max-occluded-fraction", f->max_occluded_fraction,
+                  "An unorganized cloud seen from outside its bounds is a single view unless more than this share of "
+                  "its points lies behind others as seen from the viewpoint; then it is fused (a scan merged from all "
+                  "sides): outward normals, no completion, approaches from all round. In [0, 1]; 1 takes every such "
+                  "cloud for a single view")
+      ->capture_default_str();
   sub->add_option("--complete", f->complete,
                   "Shape completion of each object on single views: the hidden side from a fitted cylinder, box or "
                   "sphere (primitive), a mirror checked against what the sensor saw (symmetry), the primitive when one "
@@ -457,6 +463,9 @@ pipeline::PrepareOptions PrepareOptionsFromFlags(const PipelineFlags& f) {
   pipeline::PrepareOptions o;
   o.seed = f.seed;
   if (!f.viewpoint.empty()) o.viewpoint_B = ParseVector3(f.viewpoint, "--viewpoint");
+  if (!(f.max_occluded_fraction >= 0.0 && f.max_occluded_fraction <= 1.0))
+    throw InputError("--max-occluded-fraction: must be a number in [0, 1]");
+  o.max_occluded_fraction = f.max_occluded_fraction;
   if (f.complete == "none")
     o.completion.method = perception::CompletionMethod::kNone;
   else if (f.complete == "primitive")

@@ -90,6 +90,7 @@ struct PipelineFlags {
   double mass_kg = 0.5;
   std::string gravity;                       ///< "x,y,z" or empty (default from the plane)
   std::string viewpoint;                     ///< "x,y,z" or empty (the cloud's, else the origin)
+  double max_occluded_fraction = 0.25;       ///< PrepareOptions::max_occluded_fraction
   std::string complete = "auto";             ///< none | primitive | symmetry | auto
   std::string inferred = "penalize";         ///< ok | penalize | reject
   double inferred_friction_factor = 0.8;     ///< penalize: mu scale for grasps with inferred contacts
