@@ -323,6 +323,21 @@ TEST(CliRank, LibraryAndCliRankTheSameCloudAlike) {
   }
 }
 
+// --verbose says what the input was taken for; the box scene hides 13% of its
+// points from its viewpoint, so a limit of 0.1 makes it fused.
+TEST(CliRank, VerboseSaysWhetherTheCloudIsASingleViewOrFused) {
+  const std::string out = TmpPath("view_kind.json");
+  const RunResult view = RunCli("rank --scene box_on_table --gripper franka_panda --num-samples 50 --verbose -o " + out);
+  ASSERT_EQ(view.exit_code, 0) << view.err;
+  EXPECT_NE(view.err.find("points, single view, support plane found"), std::string::npos) << view.err;
+  const RunResult fused = RunCli(
+      "rank --scene box_on_table --gripper franka_panda --num-samples 50 --verbose --max-occluded-fraction 0.1 -o " +
+      out);
+  ASSERT_EQ(fused.exit_code, 0) << fused.err;
+  EXPECT_NE(fused.err.find("points, fused cloud (13% of its points hidden from the viewpoint"), std::string::npos)
+      << fused.err;
+}
+
 TEST(CliRank, ViewpointInsideTheSceneExits2NamingTheFlag) {
   ExpectBadInput("rank --scene cylinder_on_table --gripper franka_panda --viewpoint 0,-0.02,0.56", TmpPath("vp.json"),
                  "--viewpoint");
