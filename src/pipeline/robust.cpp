@@ -159,6 +159,8 @@ RobustResult EvaluateRobust(const Evaluator& evaluator, const GraspResult& nomin
   const Eigen::Vector3d gravity = evaluator.gravity_mps2();
   const double limit_n = evaluator.max_grip_force_n();
   const mechanics::ContactModel seen_model = evaluator.ContactModelFor(0);
+  // Only the penalize policy gives contacts on completed surface another model.
+  const bool check_observed = eo.inferred == InferredPolicy::kPenalize && evaluator.has_inferred_points();
   const bool pose_noise = options.pose_sigma_m > 0.0 || options.pose_sigma_rad > 0.0;
   const std::uint64_t grasp_seed = DeriveSeed(
       options.seed, static_cast<std::uint64_t>(static_cast<std::int64_t>(nominal.candidate_index)));
@@ -209,7 +211,7 @@ RobustResult EvaluateRobust(const Evaluator& evaluator, const GraspResult& nomin
     }
     // A sample touching completed surface is held to the nominal rule for it.
     int inferred = 0;
-    if (evaluator.has_inferred_points())
+    if (check_observed)
       for (const mechanics::Contact& c : input.contacts) inferred += evaluator.IsObserved(c.position) ? 0 : 1;
     const mechanics::ContactModel model = inferred > 0 ? evaluator.ContactModelFor(inferred) : seen_model;
     input.model = model;
