@@ -116,40 +116,8 @@ Args Parse(int argc, char** argv) {
 }
 
 std::vector<TruthObject> Objects(const Args& args) {
-  std::vector<TruthObject> all;
-  const struct {
-    const char* name;
-    TruthObject::Kind kind;
-  } ycb[] = {{"ycb_003_cracker_box", TruthObject::Kind::kMesh},
-             {"ycb_005_tomato_soup_can", TruthObject::Kind::kCylinder},
-             {"ycb_006_mustard_bottle", TruthObject::Kind::kMesh}};
-  auto wanted = [&](const std::string& name) {
-    return args.objects.empty() ||
-           std::find(args.objects.begin(), args.objects.end(), name) != args.objects.end();
-  };
-  for (const auto& y : ycb) {
-    if (!wanted(y.name)) continue;
-    const std::string path =
-        args.realdata + "/meshes/" + y.name + "/textured_simple_reoriented.obj";
-    graspeval::Mesh mesh;
-    try {
-      mesh = graspeval::perception::ReadMesh(path);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "skipping %s: %s\n", y.name, e.what());
-      continue;
-    }
-    const Eigen::Vector3d size =
-        mesh.vertices.rowwise().maxCoeff() - mesh.vertices.rowwise().minCoeff();
-    if (size.maxCoeff() > 1.0 || size.minCoeff() < 0.01)
-      throw std::runtime_error(path + ": extent not in metres");
-    all.push_back(graspeval::test::MeshObject(y.name, mesh, y.kind));
-  }
-  if (wanted("box_6x15x10"))
-    all.push_back(graspeval::test::BoxObject("box_6x15x10", {0.06, 0.15, 0.10}, 0.3));
-  if (wanted("box_5x8x12"))
-    all.push_back(graspeval::test::BoxObject("box_5x8x12", {0.05, 0.08, 0.12}, -0.5));
-  if (wanted("cylinder_r35_h120"))
-    all.push_back(graspeval::test::CylinderObject("cylinder_r35_h120", 0.035, 0.12));
+  std::vector<TruthObject> all =
+      graspeval::test::TruthBenchmarkObjects(args.realdata, args.objects, /*skip_unreadable=*/true);
   if (all.empty())
     throw std::invalid_argument("--objects: none of the objects is known or readable");
   return all;

@@ -14,31 +14,11 @@
 #include <vector>
 
 #include "graspeval/collision/gripper.hpp"
-#include "graspeval/perception/io.hpp"
 #include "truth.hpp"
 #include "test_util.hpp"
 
 namespace graspeval::test {
 namespace {
-
-std::vector<TruthObject> Objects() {
-  std::vector<TruthObject> all;
-  const struct {
-    const char* name;
-    TruthObject::Kind kind;
-  } ycb[] = {{"ycb_003_cracker_box", TruthObject::Kind::kMesh},
-             {"ycb_005_tomato_soup_can", TruthObject::Kind::kCylinder},
-             {"ycb_006_mustard_bottle", TruthObject::Kind::kMesh}};
-  for (const auto& y : ycb)
-    all.push_back(MeshObject(
-        y.name,
-        perception::ReadMesh(RealData(std::string("meshes/") + y.name + "/textured_simple_reoriented.obj")),
-        y.kind));
-  all.push_back(BoxObject("box_6x15x10", {0.06, 0.15, 0.10}, 0.3));
-  all.push_back(BoxObject("box_5x8x12", {0.05, 0.08, 0.12}, -0.5));
-  all.push_back(CylinderObject("cylinder_r35_h120", 0.035, 0.12));
-  return all;
-}
 
 TEST(TruthRealData, CompletedViewsHoldOnTheTrueShapeNineTimesInTen) {
   const collision::ParallelJawGripper& franka = collision::GripperPreset("franka_panda");
@@ -46,7 +26,7 @@ TEST(TruthRealData, CompletedViewsHoldOnTheTrueShapeNineTimesInTen) {
   options.num_threads = 2;
   const std::vector<ViewPose> poses = ViewPoses(8);
   long view_ok = 0, held = 0, dense_held = 0, held_none = 0, views = 0, ycb_ok = 0, ycb_held = 0;
-  for (const TruthObject& object : Objects()) {
+  for (const TruthObject& object : TruthBenchmarkObjects(GRASPEVAL_REALDATA_DIR)) {
     long object_ok = 0, object_held = 0;
     for (size_t v = 0; v < poses.size(); ++v) {
       const TruthView view = RenderTruthView(object, poses[v], 0.001, 1 + v);

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "graspeval/mechanics/metrics.hpp"
+#include "graspeval/perception/io.hpp"
 #include "graspeval/pipeline/prepare.hpp"
 
 namespace graspeval::test {
@@ -88,6 +89,39 @@ TruthObject MeshObject(const std::string& name, const Mesh& mesh, TruthObject::K
   if (kind == TruthObject::Kind::kCylinder) o.radius_m = 0.25 * (size.x() + size.y());
   if (kind == TruthObject::Kind::kBox) o.box_size_m = size;
   return o;
+}
+
+std::vector<TruthObject> TruthBenchmarkObjects(const std::string& realdata_dir,
+                                               const std::vector<std::string>& wanted, bool skip_unreadable) {
+  const auto keep = [&](const std::string& name) {
+    return wanted.empty() || std::find(wanted.begin(), wanted.end(), name) != wanted.end();
+  };
+  std::vector<TruthObject> all;
+  const struct {
+    const char* name;
+    TruthObject::Kind kind;
+  } ycb[] = {{"ycb_003_cracker_box", TruthObject::Kind::kMesh},
+             {"ycb_005_tomato_soup_can", TruthObject::Kind::kCylinder},
+             {"ycb_006_mustard_bottle", TruthObject::Kind::kMesh}};
+  for (const auto& y : ycb) {
+    if (!keep(y.name)) continue;
+    const std::string path = realdata_dir + "/meshes/" + y.name + "/textured_simple_reoriented.obj";
+    Mesh mesh;
+    try {
+      mesh = perception::ReadMesh(path);
+    } catch (const std::exception& e) {
+      if (!skip_unreadable) throw;
+      std::fprintf(stderr, "skipping %s: %s\n", y.name, e.what());
+      continue;
+    }
+    const Eigen::Vector3d size = mesh.vertices.rowwise().maxCoeff() - mesh.vertices.rowwise().minCoeff();
+    if (size.maxCoeff() > 1.0 || size.minCoeff() < 0.01) throw std::runtime_error(path + ": extent not in metres");
+    all.push_back(MeshObject(y.name, mesh, y.kind));
+  }
+  if (keep("box_6x15x10")) all.push_back(BoxObject("box_6x15x10", {0.06, 0.15, 0.10}, 0.3));
+  if (keep("box_5x8x12")) all.push_back(BoxObject("box_5x8x12", {0.05, 0.08, 0.12}, -0.5));
+  if (keep("cylinder_r35_h120")) all.push_back(CylinderObject("cylinder_r35_h120", 0.035, 0.12));
+  return all;
 }
 
 std::vector<ViewPose> ViewPoses(int num_views, const std::vector<double>& elevations_deg) {

@@ -54,6 +54,16 @@ TruthObject CylinderObject(const std::string& name, double radius_m, double heig
 TruthObject MeshObject(const std::string& name, const Mesh& mesh,
                        TruthObject::Kind kind = TruthObject::Kind::kMesh);
 
+/// The truth benchmark's objects, in its order: the three shared YCB meshes
+/// (realdata_dir/meshes/NAME/textured_simple_reoriented.obj; the soup can judged
+/// as a cylinder), boxes of 6 x 15 x 10 and 5 x 8 x 12 cm and a cylinder of radius
+/// 3.5 cm, 12 cm tall. `wanted` keeps those named (empty: all). A mesh that cannot
+/// be read throws, or with skip_unreadable is left out with a line on stderr; one
+/// whose extent is not in metres throws std::runtime_error.
+std::vector<TruthObject> TruthBenchmarkObjects(const std::string& realdata_dir,
+                                               const std::vector<std::string>& wanted = {},
+                                               bool skip_unreadable = false);
+
 /// A camera position around the object: azimuth about z_W from +x_W,
 /// elevation above the table, distance from the object's centre.
 struct ViewPose {
