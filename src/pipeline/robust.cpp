@@ -159,8 +159,10 @@ RobustResult EvaluateRobust(const Evaluator& evaluator, const GraspResult& nomin
   const Eigen::Vector3d gravity = evaluator.gravity_mps2();
   const double limit_n = evaluator.max_grip_force_n();
   const mechanics::ContactModel seen_model = evaluator.ContactModelFor(0);
-  // Only the penalize policy gives contacts on completed surface another model.
-  const bool check_observed = eo.inferred == InferredPolicy::kPenalize && evaluator.has_inferred_points();
+  // Contacts on completed surface get another model under penalize and fail
+  // the sample under reject; under ok they are like any other.
+  const bool check_observed = eo.inferred != InferredPolicy::kOk && evaluator.has_inferred_points();
+  const bool reject_inferred = eo.inferred == InferredPolicy::kReject;
   const bool pose_noise = options.pose_sigma_m > 0.0 || options.pose_sigma_rad > 0.0;
   const std::uint64_t grasp_seed = DeriveSeed(
       options.seed, static_cast<std::uint64_t>(static_cast<std::int64_t>(nominal.candidate_index)));
@@ -213,6 +215,10 @@ RobustResult EvaluateRobust(const Evaluator& evaluator, const GraspResult& nomin
     int inferred = 0;
     if (check_observed)
       for (const mechanics::Contact& c : input.contacts) inferred += evaluator.IsObserved(c.position) ? 0 : 1;
+    if (reject_inferred && inferred > 0) {
+      ++out.inferred_rejected;
+      continue;
+    }
     const mechanics::ContactModel model = inferred > 0 ? evaluator.ContactModelFor(inferred) : seen_model;
     input.model = model;
     if (model.friction_coefficient > 0.0 && options.mu_sigma > 0.0) {

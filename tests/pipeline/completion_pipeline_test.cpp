@@ -322,6 +322,49 @@ TEST(InferredPolicy, RobustEstimateWithoutNoiseKeepsTheNominalVerdictOnCompleted
                    0.8 * eo.contact_model.torsional_friction_coefficient_m);
 }
 
+// Under reject, a perturbed world whose contacts land on completed surface
+// does not hold, as the nominal grasp there would be rejected; under ok it is
+// any other sample.
+TEST(InferredPolicy, RobustSamplesOnCompletedSurfaceFailUnderReject) {
+  pipeline::PrepareOptions po;
+  po.completion.method = perception::CompletionMethod::kAuto;
+  const pipeline::PreparedScene scene = pipeline::PrepareScene(Can().cloud, po);
+  pipeline::EvaluatorOptions eo;
+  eo.num_threads = 2;
+  eo.inferred = pipeline::InferredPolicy::kOk;
+  const pipeline::Evaluator ok_ev(scene, collision::GripperPreset("franka_panda"), eo);
+  eo.inferred = pipeline::InferredPolicy::kReject;
+  const pipeline::Evaluator reject_ev(scene, collision::GripperPreset("franka_panda"), eo);
+  pipeline::RankOptions ro;
+  ro.sampling.num_samples = 600;
+  ro.min_separation_m = 0.0;
+  const pipeline::RankResult ranked = ok_ev.Rank(ro);
+  pipeline::RobustOptions exact;
+  exact.samples = 4;
+  exact.pose_sigma_m = exact.pose_sigma_rad = exact.mu_sigma = exact.com_sigma_m = 0.0;
+  pipeline::RobustWorkspace ws;
+  int inferred = 0, seen = 0;
+  for (const pipeline::GraspResult& g : ranked.grasps) {
+    if (g.status != pipeline::GraspStatus::kOk) continue;
+    const pipeline::RobustResult a = pipeline::EvaluateRobust(ok_ev, g, exact, ws);
+    const pipeline::RobustResult r = pipeline::EvaluateRobust(reject_ev, g, exact, ws);
+    EXPECT_EQ(a.p_hold, 1.0) << g.candidate_index;
+    EXPECT_EQ(a.inferred_rejected, 0);
+    if (g.inferred_contacts > 0) {
+      EXPECT_EQ(r.p_hold, 0.0) << g.candidate_index;
+      EXPECT_EQ(r.p_force_closure, 0.0);
+      EXPECT_EQ(r.inferred_rejected, exact.samples);
+      ++inferred;
+    } else {
+      EXPECT_EQ(r.p_hold, 1.0) << g.candidate_index;
+      EXPECT_EQ(r.inferred_rejected, 0);
+      ++seen;
+    }
+  }
+  EXPECT_GT(inferred, 0);
+  EXPECT_GT(seen, 0);
+}
+
 TEST(InferredPolicy, BadFactorIsRejected) {
   pipeline::EvaluatorOptions eo;
   eo.inferred_score_factor = 1.5;

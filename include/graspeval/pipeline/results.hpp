@@ -45,6 +45,10 @@ struct RobustResult {
   int force_closure = 0;    ///< samples in force closure
   int geometry_failed = 0;  ///< samples whose perturbed pose collides, misses or has unusable normals
   int solver_failed = 0;    ///< samples whose required-force solve ended without an answer
+  /// Under InferredPolicy::kReject: samples with a contact on completed
+  /// (unseen) surface, which count as not holding, as the policy rejects such
+  /// a grasp (0 under the other policies).
+  int inferred_rejected = 0;
   double p_hold = 0.0;           ///< holding / samples
   double p_force_closure = 0.0;  ///< force_closure / samples
   /// Mean required largest normal force, newtons, over the samples where it is
