@@ -70,8 +70,6 @@ void BM_RobustKinect(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(1));
   mechanics::MetricsWorkspace::Options mo;
   mo.reuse_solvers = state.range(2) != 0;
-  // early_eq 0: every Ruiz pass of each Update (the solver before the early stop).
-  if (state.range(3) == 0) mo.solver_settings.equilibration_tolerance = 0.0;
   const int n = static_cast<int>(b.grasps.size());
   if (n == 0) {
     state.SkipWithError("no holding grasp");
@@ -112,13 +110,11 @@ void BM_RobustKinect(benchmark::State& state) {
       benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_RobustKinect)
-    ->ArgNames({"S", "threads", "reuse", "early_eq"})
-    ->Args({64, 2, 1, 1})
-    ->Args({64, 2, 1, 0})
-    ->Args({64, 2, 0, 1})
-    ->Args({64, 1, 1, 1})
-    ->Args({64, 1, 1, 0})
-    ->Args({64, 1, 0, 1})
+    ->ArgNames({"S", "threads", "reuse"})
+    ->Args({64, 2, 1})
+    ->Args({64, 2, 0})
+    ->Args({64, 1, 1})
+    ->Args({64, 1, 0})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

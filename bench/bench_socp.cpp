@@ -94,9 +94,7 @@ void BM_RequiredForceFamily(benchmark::State& state) {
     char name[64];
     std::snprintf(name, sizeof name, "%s%d_family%02d", soft ? "soft" : "point", contacts, i);
     MaybeWriteCbf(family[i], name);
-    Settings st;
-    if (state.range(2) == 0) st.equilibration_tolerance = 0.0;  // every Ruiz pass, as before
-    solvers.emplace_back(st);
+    solvers.emplace_back(Settings{});
     solvers.back().Setup(family[i]);
   }
   std::vector<int> iterations(kFamilySize, 0);
@@ -124,15 +122,11 @@ void BM_RequiredForceFamily(benchmark::State& state) {
   state.counters["us_per_iteration"] = benchmark::Counter(per_iteration, benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(BM_RequiredForceFamily)
-    ->ArgNames({"contacts", "soft", "early_eq"})
-    ->Args({2, 1, 1})
-    ->Args({4, 1, 1})
-    ->Args({8, 1, 1})
-    ->Args({16, 0, 1})
-    ->Args({2, 1, 0})
-    ->Args({4, 1, 0})
-    ->Args({8, 1, 0})
-    ->Args({16, 0, 0})
+    ->ArgNames({"contacts", "soft"})
+    ->Args({2, 1})
+    ->Args({4, 1})
+    ->Args({8, 1})
+    ->Args({16, 0})
     ->Iterations(kFamilySize * kFamilyRuns * kFamilyRounds)
     ->Unit(benchmark::kMicrosecond);
 

@@ -134,7 +134,6 @@ void ProblemData::Equilibrate(const Settings& settings, const ConeSet& cones) {
   dcol.setOnes(n);
   ea.setOnes(p);
   eg.setOnes(m);
-  equilibration_passes = 0;
   // As and Gs have orig's pattern (Load() copies it): copy the values only.
   std::copy(orig.A.valuePtr(), orig.A.valuePtr() + orig.A.nonZeros(), As.valuePtr());
   std::copy(orig.G.valuePtr(), orig.G.valuePtr() + orig.G.nonZeros(), Gs.valuePtr());
@@ -166,16 +165,6 @@ void ProblemData::Equilibrate(const Settings& settings, const ConeSet& cones) {
       }
       // One factor per second-order cone keeps the cone invariant.
       cones.UniformWithinCones(row_g);
-      // Equilibrated already: every nonzero row and column norm near 1.
-      if (settings.equilibration_tolerance > 0.0) {
-        const double tol = settings.equilibration_tolerance;
-        auto near_one = [tol](const Eigen::VectorXd& v) {
-          for (Eigen::Index i = 0; i < v.size(); ++i)
-            if (v[i] > 0.0 && std::abs(v[i] - 1.0) > tol) return false;
-          return true;
-        };
-        if (near_one(col_max) && near_one(row_a) && near_one(row_g)) break;
-      }
       auto factor = [](double v) {
         if (v <= 0.0) return 1.0;
         return std::clamp(1.0 / std::sqrt(v), 1e-4, 1e4);
@@ -197,7 +186,6 @@ void ProblemData::Equilibrate(const Settings& settings, const ConeSet& cones) {
       dcol.array() *= fc.array();
       ea.array() *= fa.array();
       eg.array() *= fg.array();
-      ++equilibration_passes;
     }
   }
   cs = orig.c.cwiseProduct(dcol);

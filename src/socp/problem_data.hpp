@@ -70,7 +70,6 @@ struct ProblemData {
   double norm_b = 0, norm_h = 0, norm_c = 0;  // of the original data
 
   Eigen::VectorXd dcol, ea, eg;
-  int equilibration_passes = 0;  ///< Ruiz passes the last Equilibrate() applied
   Eigen::VectorXd inv_dcol, inv_ea, inv_eg;  // reciprocals, for the residual measures
   SparseMatrix As, Gs;
   Eigen::VectorXd cs, bs, hs;

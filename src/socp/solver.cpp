@@ -54,7 +54,6 @@ void Settings::Validate() const {
     fail("tol_almost_factor", "must be finite and >= 1, got " + std::to_string(tol_almost_factor));
   if (equilibration_iterations < 0)
     fail("equilibration_iterations", "must be >= 0, got " + std::to_string(equilibration_iterations));
-  nonneg("equilibration_tolerance", equilibration_tolerance);
   nonneg("static_regularization", static_regularization);
   nonneg("dynamic_regularization_eps", dynamic_regularization_eps);
   positive("dynamic_regularization_delta", dynamic_regularization_delta);
@@ -112,7 +111,6 @@ Result Solver::Solve() {
   if (!impl_->is_setup) throw std::invalid_argument("socp::Solver::Solve: Setup() was not called");
   Result r = impl_->Run();
   r.setup_time_s = impl_->setup_time_s;
-  r.equilibration_passes = impl_->data.equilibration_passes;
   return r;
 }
 

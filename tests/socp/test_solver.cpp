@@ -252,45 +252,6 @@ TEST(KnownAnswer, BadlyScaledRows) {
   EXPECT_NEAR(r.primal_objective, k.optimum, 1e-5 * (1 + std::abs(k.optimum)));
 }
 
-// Ruiz equilibration stops once the scaled rows and columns are near unit
-// norm: the grasp SOCPs need one or two passes, a badly scaled problem more,
-// and the early stop changes no answer beyond the tolerances.
-TEST(Equilibration, StopsEarlyOnlyWhereTheScalingHasConverged) {
-  const std::vector<Problem> family = test::RequiredForceFamily(2, /*soft=*/true, 8);
-  Settings all;
-  all.equilibration_tolerance = 0.0;  // every pass
-  for (const Problem& pr : family) {
-    const Result early = Solve(pr);
-    const Result full = Solve(pr, all);
-    ASSERT_EQ(early.status, Status::kSolved);
-    ASSERT_EQ(full.status, Status::kSolved);
-    EXPECT_LE(early.equilibration_passes, 5);
-    EXPECT_EQ(full.equilibration_passes, all.equilibration_iterations);
-    EXPECT_NEAR(early.primal_objective, full.primal_objective, 1e-7 * (1.0 + std::abs(full.primal_objective)));
-    const auto res = Check(pr, early.x, early.y, early.z, early.s);
-    EXPECT_LE(res.primal, 1e-8);
-    EXPECT_LE(res.dual, 1e-8);
-  }
-  // Rows scaled by 1e-6 and 1e6: the scaling needs more than a few passes.
-  auto k = MakeKnownProblem(12, 4, Cones{6, {3, 4}}, 14);
-  Problem p = k.problem;
-  for (int j = 0; j < p.G.outerSize(); ++j)
-    for (SparseMatrix::InnerIterator e(p.G, j); e; ++e)
-      if (e.row() < 6) e.valueRef() *= e.row() % 2 ? 1e-6 : 1e6;
-  for (int i = 0; i < 6; ++i) p.h[i] *= i % 2 ? 1e-6 : 1e6;
-  const Result r = Solve(p);
-  EXPECT_GT(r.equilibration_passes, 5) << r.equilibration_passes;
-  EXPECT_TRUE(r.status == Status::kSolved || r.status == Status::kAlmostSolved) << ToString(r.status);
-  EXPECT_NEAR(r.primal_objective, k.optimum, 1e-5 * (1 + std::abs(k.optimum)));
-  // Off: no pass at all.
-  Settings off;
-  off.equilibrate = false;
-  EXPECT_EQ(Solve(family[0], off).equilibration_passes, 0);
-  Settings bad;
-  bad.equilibration_tolerance = -1.0;
-  EXPECT_THROW(bad.Validate(), std::invalid_argument);
-}
-
 TEST(KnownAnswer, FreeVariablesAndNoEqualities) {
   // min t s.t. ||x - a|| <= t : free x, optimum 0 at x = a.
   Problem p;

@@ -73,12 +73,7 @@ struct Settings {
   double tol_infeas = 1e-8;                 ///< infeasibility certificate tolerance, > 0
   double tol_almost_factor = 1e4;           ///< "almost" tolerances = tol * this, >= 1
   bool equilibrate = true;                  ///< Ruiz equilibration of [A; G]
-  int equilibration_iterations = 10;        ///< at most, >= 0
-  /// Ruiz equilibration stops early once every nonzero row and column
-  /// inf-norm of the scaled [A; G] is within this of 1 (grasp SOCPs get
-  /// there in one or two passes); 0 always runs equilibration_iterations.
-  /// Finite, >= 0.
-  double equilibration_tolerance = 0.1;
+  int equilibration_iterations = 10;        ///< >= 0
   double static_regularization = 1e-8;      ///< delta added to the KKT diagonal, >= 0
   double dynamic_regularization_eps = 1e-13;///< pivots below this are bumped, >= 0
   double dynamic_regularization_delta = 2e-7; ///< bumped pivots become +-delta, > 0
@@ -115,9 +110,6 @@ struct Result {
   double dual_residual = std::numeric_limits<double>::quiet_NaN();
   double gap = std::numeric_limits<double>::quiet_NaN();   ///< s'z on the original data
   int iterations = 0;
-  /// Ruiz equilibration passes of the last Setup() or Update() (at most
-  /// Settings::equilibration_iterations; fewer once equilibration_tolerance is met).
-  int equilibration_passes = 0;
   double setup_time_s = 0.0;  ///< symbolic analysis (0 when reused)
   double solve_time_s = 0.0;  ///< the interior-point iterations
 };
