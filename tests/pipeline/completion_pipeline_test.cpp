@@ -299,9 +299,7 @@ TEST(InferredPolicy, RobustEstimateWithoutNoiseKeepsTheNominalVerdictOnCompleted
   ro.keep_rejected = true;
   ro.min_separation_m = 0.0;
   const pipeline::RankResult ranked = ev.Rank(ro);
-  pipeline::RobustOptions exact;
-  exact.samples = 4;
-  exact.pose_sigma_m = exact.pose_sigma_rad = exact.mu_sigma = exact.com_sigma_m = 0.0;
+  const pipeline::RobustOptions exact = NoNoise(4);
   pipeline::RobustWorkspace ws;
   int inferred_ok = 0, inferred_cannot_hold = 0;
   for (const pipeline::GraspResult& g : ranked.grasps) {
@@ -339,9 +337,7 @@ TEST(InferredPolicy, RobustSamplesOnCompletedSurfaceFailUnderReject) {
   ro.sampling.num_samples = 600;
   ro.min_separation_m = 0.0;
   const pipeline::RankResult ranked = ok_ev.Rank(ro);
-  pipeline::RobustOptions exact;
-  exact.samples = 4;
-  exact.pose_sigma_m = exact.pose_sigma_rad = exact.mu_sigma = exact.com_sigma_m = 0.0;
+  const pipeline::RobustOptions exact = NoNoise(4);
   pipeline::RobustWorkspace ws;
   int inferred = 0, seen = 0;
   for (const pipeline::GraspResult& g : ranked.grasps) {

@@ -6,6 +6,7 @@
 #include "graspeval/collision/gripper.hpp"
 #include "graspeval/collision/scene.hpp"
 #include "graspeval/pipeline/evaluator.hpp"
+#include "graspeval/pipeline/robust.hpp"
 #include "graspeval/pipeline/scenes.hpp"
 
 namespace graspeval::test {
@@ -32,6 +33,15 @@ inline pipeline::Evaluator MakeEvaluator(const pipeline::GeneratedScene& g, int 
   o.num_threads = threads;
   o.max_grip_force_n = max_grip_force_n;
   return pipeline::Evaluator(SceneOf(g), collision::GripperPreset("franka_panda"), g.cloud.points, g.cloud.normals, o);
+}
+
+/// Robust options with every sigma 0: each of the `samples` worlds is the nominal one.
+inline pipeline::RobustOptions NoNoise(int samples) {
+  pipeline::RobustOptions o;
+  o.samples = samples;
+  o.pose_sigma_m = o.pose_sigma_rad = o.mu_sigma = o.normal_sigma_rad = o.mass_sigma_kg =
+      o.com_sigma_m = 0.0;
+  return o;
 }
 
 }  // namespace graspeval::test

@@ -19,6 +19,7 @@ namespace graspeval::pipeline {
 namespace {
 
 using test::MakeEvaluator;
+using test::NoNoise;
 
 // A top grasp across the box's narrow side: TCP `depth_m` below the top face,
 // `offset_m` from the centre along the box's long (y) edge.
@@ -27,14 +28,6 @@ Eigen::Matrix4d TopGrasp(const GeneratedScene& g, double offset_m, double depth_
   const Eigen::Vector3d c = g.object_center_B + (g.object_half_extents_m.z() - depth_m) * up +
                             offset_m * g.object_axes_B.col(1);
   return GraspPose(c, g.object_axes_B.col(0), -up);
-}
-
-RobustOptions NoNoise(int samples) {
-  RobustOptions o;
-  o.samples = samples;
-  o.pose_sigma_m = o.pose_sigma_rad = o.mu_sigma = o.normal_sigma_rad = o.mass_sigma_kg =
-      o.com_sigma_m = 0.0;
-  return o;
 }
 
 double NormalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
