@@ -169,9 +169,15 @@ Solver::Impl::Outcome Solver::Impl::CheckTermination(Clock::time_point t0) {
     progress.best_score = score;
     best = it;
   }
-  progress.merit = std::max({res.pres, res.dres, std::min(res.gap, std::abs(res.pobj - res.dobj))});
-  if (progress.merit < 0.5 * progress.best_merit) {
-    progress.best_merit = progress.merit;
+  const double gap = std::min(res.gap, std::abs(res.pobj - res.dobj));
+  progress.merit = std::max({res.pres, res.dres, gap});
+  // Progress is judged on the gap relative to the objective, as the stopping
+  // test judges it: an optimum of 1e3 is approached with absolute gaps that
+  // grow while the objective does.
+  const double relative = std::max(
+      {res.pres, res.dres, gap / std::max(1.0, std::min(std::abs(res.pobj), std::abs(res.dobj)))});
+  if (relative < 0.5 * progress.best_merit) {
+    progress.best_merit = relative;
     progress.stall = 0;
   } else if (++progress.stall >= kStallIterations) {
     return Outcome::kStall;

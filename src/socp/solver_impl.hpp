@@ -48,7 +48,7 @@ struct Solver::Impl {
   // Progress over the iterations of one solve.
   struct Progress {
     int iter = 0;
-    double best_merit = internal::Residuals::kInf;
+    double best_merit = internal::Residuals::kInf;  // best relative merit (stall test)
     int stall = 0;
     double best_score = internal::Residuals::kInf;
     double merit = internal::Residuals::kInf;  // of the current iterate

@@ -153,6 +153,30 @@ TEST(RequiredForce, MaxNormalForceBelowTheNeedIsInfeasible) {
   EXPECT_NEAR(r.max_normal_force_n, kG, 1e-6);
 }
 
+// Two soft fingers barely in force closure (margin about 5e-5: one contact's
+// line of action lies 1 degree outside its friction cone, torsion carries the
+// rest), from a sparse scan. Holding 0.5 kg takes more than a kilonewton, and
+// the optimum is approached with absolute gaps that grow with the objective for
+// several iterations: the solver must not take that for a stall. Reference:
+// cvxopt on an independent formulation (forces in {B}, the cones written out),
+// 1133.38691 N.
+TEST(RequiredForce, MarginalSoftFingerPairNeedsAKilonewton) {
+  GraspInput g;
+  g.model = Model(ContactModelType::kSoftFinger, 0.5, 0.003);
+  g.contacts = {{Eigen::Vector3d(-0.060525998, 0.13680001, 0.035999),
+                 Eigen::Vector3d(-0.6551033889349538, -0.2736625740806539, -0.7042360011767995).normalized()},
+                {Eigen::Vector3d(-0.093938001, 0.12067, 0.024398999),
+                 Eigen::Vector3d(0.9842720734372135, 0.16453789224625978, 0.06430993287795471).normalized()}};
+  g.center = Eigen::Vector3d(-0.029080944605541545, 0.10265265228463466, 0.02730195734985393);
+  const ExternalWrench w{"gravity", Eigen::Vector3d(0, 0.5 * kG, 0), Eigen::Vector3d::Zero()};
+  const RequiredForceResult r = EvaluateRequiredForce(g, w);
+  ASSERT_EQ(r.status, RequiredForceStatus::kSolved) << socp::ToString(r.solver_status);
+  EXPECT_NEAR(r.max_normal_force_n, 1133.38691, 1133.38691 * 1e-5);
+  EXPECT_LT(EquilibriumResidual(g, w, r), 1e-6);
+  g.max_normal_force_n = 70.0;  // a gripper's limit: certainly not
+  EXPECT_EQ(EvaluateRequiredForce(g, w).status, RequiredForceStatus::kInfeasible);
+}
+
 // ---------------------------------------------------------------------------
 // Force closure.
 
