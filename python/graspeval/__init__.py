@@ -63,6 +63,9 @@ def prepare_scene(source, **options):
     plane_ransac_distance_m: RANSAC inlier distance (> 0).
     plane_min_inlier_fraction: a plane is the support only when it holds at least
         this fraction of the points and the rest stand on its sensor side, [0, 1].
+    plane_min_normal_agreement: ... and when at least this share of its inliers
+        have normals within 25 degrees of its own (a flat table, not a band
+        through a curved object), [0, 1].
     plane_band_m: points within this height of the plane are table (>= 0).
     correct_silhouettes: turn silhouette normals across the view ray on single views.
     mesh_sample_points: surface samples of a mesh (>= 10).

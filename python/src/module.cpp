@@ -885,7 +885,8 @@ normals, the support plane, the collision scene and the viewpoint.)doc")
       "_prepare_scene",
       [](const py::handle& source, const std::string& label, double read_s,
          const py::object& viewpoint, bool detect_plane, double plane_ransac_distance_m,
-         double plane_min_inlier_fraction, double plane_band_m, bool correct_silhouettes,
+         double plane_min_inlier_fraction, double plane_min_normal_agreement, double plane_band_m,
+         bool correct_silhouettes,
          int mesh_sample_points, std::uint64_t seed, const std::string& completion,
          double cluster_tolerance_m, double max_completed_extent_m, int threads,
          bool snap_normals_to_primitives, double max_occluded_fraction, const py::kwargs& unknown) {
@@ -907,6 +908,7 @@ normals, the support plane, the collision scene and the viewpoint.)doc")
         o.detect_plane = detect_plane;
         o.plane_ransac_distance_m = plane_ransac_distance_m;
         o.plane_min_inlier_fraction = plane_min_inlier_fraction;
+        o.plane_min_normal_agreement = plane_min_normal_agreement;
         o.plane_band_m = plane_band_m;
         o.correct_silhouettes = correct_silhouettes;
         o.mesh_sample_points = mesh_sample_points;
@@ -933,6 +935,7 @@ normals, the support plane, the collision scene and the viewpoint.)doc")
       py::arg("viewpoint") = py::none(), py::arg("detect_plane") = po.detect_plane,
       py::arg("plane_ransac_distance_m") = po.plane_ransac_distance_m,
       py::arg("plane_min_inlier_fraction") = po.plane_min_inlier_fraction,
+      py::arg("plane_min_normal_agreement") = po.plane_min_normal_agreement,
       py::arg("plane_band_m") = po.plane_band_m,
       py::arg("correct_silhouettes") = po.correct_silhouettes,
       py::arg("mesh_sample_points") = po.mesh_sample_points, py::arg("seed") = po.seed,

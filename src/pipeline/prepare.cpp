@@ -75,6 +75,19 @@ std::optional<collision::SupportPlane> DetectSupport(const Cloud& cloud,
       ++below;
   }
   if (above < 30 || above < 4 * below) return std::nullopt;
+  if (cloud.has_normals()) {
+    const double cos_agree = std::cos(25.0 * M_PI / 180.0);
+    long with_normal = 0, agree = 0;
+    for (const Eigen::Index i : plane.inliers) {
+      const Eigen::Vector3d n = cloud.normals.col(i);
+      if (!n.allFinite() || !(n.norm() > 0.0)) continue;
+      ++with_normal;
+      if (std::abs(n.dot(sp.normal)) >= cos_agree * n.norm()) ++agree;
+    }
+    if (with_normal > 0 &&
+        static_cast<double>(agree) < o.plane_min_normal_agreement * static_cast<double>(with_normal))
+      return std::nullopt;
+  }
   return sp;
 }
 
@@ -213,6 +226,8 @@ void PrepareOptions::Validate() const {
     bad("plane_ransac_distance_m", "must be finite and > 0");
   if (!(plane_min_inlier_fraction >= 0.0 && plane_min_inlier_fraction <= 1.0))
     bad("plane_min_inlier_fraction", "must be in [0, 1]");
+  if (!(plane_min_normal_agreement >= 0.0 && plane_min_normal_agreement <= 1.0))
+    bad("plane_min_normal_agreement", "must be in [0, 1]");
   if (!(plane_band_m >= 0.0) || !std::isfinite(plane_band_m))
     bad("plane_band_m", "must be finite and >= 0");
   completion.Validate();

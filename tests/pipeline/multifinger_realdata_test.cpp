@@ -29,9 +29,9 @@ struct Item {
   // Five distinct holding grasps are found with at least one preset. The two
   // misses (see the README): the milk carton's partial view is a face wider
   // than the hands' 155 mm opening seen from the front (every approach from
-  // the sensor's side collides or misses), and on the sparse 397-point bunny
-  // scan nearly every draw puts the open hand below the plane of its flat base,
-  // and the few candidates left collide or miss.
+  // the sensor's side collides or misses), and the sparse 397-point bunny
+  // scan is seen from one side only, so the fingertips that touch all push
+  // from the front (cannot_hold), and the other candidates collide or miss.
   bool expect_holding;
 };
 

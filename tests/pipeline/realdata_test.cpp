@@ -128,6 +128,34 @@ TEST(RealRecordingBunny, TheMergedScanIsFusedWithOutwardNormals) {
   EXPECT_GT(double(outward) / double(n), 0.75);
 }
 
+// A support plane is a flat patch, not the 1 cm band of a plane through a
+// curved object: the bunny scan's best plane (49% of its points, normals 37
+// degrees off it at the median) and the Krylon can's (a slab along its side)
+// are refused, while the floor and the office floor keep theirs.
+TEST(RealRecordingPlanes, CurvedObjectsAloneHaveNoSupportAndFloorsKeepTheirs) {
+  auto prepare = [](const char* cloud, const char* depth = nullptr, const char* intrinsics = nullptr) {
+    cli::SceneInput in;
+    if (cloud != nullptr) in.cloud = RealData(cloud);
+    if (depth != nullptr) {
+      in.depth = RealData(depth);
+      in.intrinsics = RealData(intrinsics);
+    }
+    return cli::LoadScene(in, cli::LoadOptions{}).prepared;
+  };
+  EXPECT_FALSE(prepare("clouds/objects/pcl_bun0.pcd").support_plane.has_value());
+  EXPECT_FALSE(prepare("clouds/objects/gpd_krylon.pcd").support_plane.has_value());
+  EXPECT_TRUE(prepare("clouds/scenes/pcl_milk_cartoon_all_small_clorox.pcd").support_plane.has_value());
+  EXPECT_TRUE(prepare(nullptr, "depth/pcl_kinect_frame/frame_20121214T142255.814212_depth.png",
+                      "depth/pcl_kinect_frame/frame_20121214T142255.814212_depth.intrinsics.json")
+                  .support_plane.has_value());
+  // The test can be turned off.
+  cli::SceneInput in;
+  in.cloud = RealData("clouds/objects/pcl_bun0.pcd");
+  cli::LoadOptions lo;
+  lo.prepare.plane_min_normal_agreement = 0.0;
+  EXPECT_TRUE(cli::LoadScene(in, lo).prepared.support_plane.has_value());
+}
+
 INSTANTIATE_TEST_SUITE_P(AllRecordings, RealRecording, ::testing::ValuesIn(Recordings()),
                          [](const ::testing::TestParamInfo<Recording>& info) { return std::string(info.param.name); });
 

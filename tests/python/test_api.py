@@ -117,6 +117,15 @@ def test_a_merged_scan_seen_from_outside_is_fused():
         graspeval.prepare_scene(BOX_SCENE, no_such_option=1)
 
 
+def test_a_plane_through_a_curved_object_is_no_table():
+    bunny = realdata("clouds/objects/pcl_bun0.pcd")
+    assert graspeval.prepare_scene(bunny).support_plane is None
+    assert graspeval.prepare_scene(bunny, plane_min_normal_agreement=0.0).support_plane is not None
+    assert graspeval.prepare_scene(BOX_SCENE).support_plane is not None
+    with pytest.raises(ValueError, match="plane_min_normal_agreement"):
+        graspeval.prepare_scene(BOX_SCENE, plane_min_normal_agreement=1.5)
+
+
 def test_gripper():
     g = graspeval.Gripper("franka_panda")
     assert g.max_opening_m == pytest.approx(0.08)

@@ -77,6 +77,13 @@ struct PrepareOptions {
   /// finite points are its inliers and the points off it stand on the sensor's
   /// side, so that a segmented object's own face is not taken for a table. In [0, 1].
   double plane_min_inlier_fraction = 0.2;
+  /// ... and when at least this share of its inliers that have normals have
+  /// one within 25 degrees of the plane's: a table's points are flat, while
+  /// the 1 cm band of a plane through a curved object (a scan of a bunny, a
+  /// slab tangent to a can) holds normals of every direction. Measured: the
+  /// Kinect floor 0.97; the bunny scan's best plane 0.22, the Krylon can's
+  /// 0.32. Clouds without normals skip the test. In [0, 1].
+  double plane_min_normal_agreement = 0.5;
   /// Points within this height of the support plane are table, not object, for
   /// the collision scene, the sampler and the object clusters; metres (>= 0).
   double plane_band_m = 0.005;
