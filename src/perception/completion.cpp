@@ -91,6 +91,7 @@ void CompletionOptions::Validate() const {
   }
   positive(inlier_distance_m, "inlier_distance_m");
   fraction(min_inlier_fraction, "min_inlier_fraction");
+  fraction(min_box_inlier_fraction_no_support, "min_box_inlier_fraction_no_support");
   positive(max_rms_m, "max_rms_m");
   if (min_points < 10) bad("min_points", "must be >= 10");
   positive(point_spacing_m, "point_spacing_m");
@@ -391,10 +392,12 @@ Fit Fail(std::string why) {
 
 // Common acceptance by explained share and residual.
 bool Acceptable(const char* shape, double fraction, double rms, const CompletionOptions& o,
-                std::string* why) {
-  if (!(fraction >= o.min_inlier_fraction)) {
-    *why = std::string(shape) + ": explains " + Fmt(fraction) +
-           " of the points < min_inlier_fraction " + Fmt(o.min_inlier_fraction);
+                std::string* why, double min_fraction = -1.0,
+                const char* min_fraction_name = "min_inlier_fraction") {
+  if (min_fraction < 0.0) min_fraction = o.min_inlier_fraction;
+  if (!(fraction >= min_fraction)) {
+    *why = std::string(shape) + ": explains " + Fmt(fraction) + " of the points < " +
+           min_fraction_name + " " + Fmt(min_fraction);
     return false;
   }
   if (!(rms <= o.max_rms_m)) {
@@ -699,6 +702,71 @@ Face ToFace(const Eigen::VectorXf& coef, const Cluster& c, const std::vector<int
   return f;
 }
 
+// The least-squares plane of the points of `idx` within `tol` of face f whose
+// normals agree with it (cos >= cos_max), oriented like f: RANSAC's plane goes
+// through three points, and a 1 degree error over a 10 cm face is 1.7 mm.
+// The refit takes only normals within 25 degrees (kCosRefit): points at an
+// edge, whose estimated normals blend two faces, would tilt it.
+constexpr double kCosRefit = 0.9063;
+Face RefitFace(const Cluster& c, const std::vector<int>& idx, const Face& f, double tol,
+               double cos_max) {
+  Vec3 mean = Vec3::Zero();
+  int count = 0;
+  for (int i : idx)
+    if (std::abs(f.normal.dot(c.p.col(i)) - f.position) <= tol && c.n.col(i).dot(f.normal) >= cos_max) {
+      mean += c.p.col(i);
+      ++count;
+    }
+  if (count < 3) return f;
+  mean /= count;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int i : idx)
+    if (std::abs(f.normal.dot(c.p.col(i)) - f.position) <= tol && c.n.col(i).dot(f.normal) >= cos_max) {
+      const Vec3 d = c.p.col(i) - mean;
+      cov += d * d.transpose();
+    }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Vec3 n = eig.eigenvectors().col(0);
+  if (n.dot(f.normal) < 0) n = -n;
+  return Face{n, n.dot(mean)};
+}
+
+// The orthonormal pair nearest two nearly perpendicular face normals, the
+// error shared by both faces in proportion to the other's points: a real
+// box's faces are a degree or two off square (a carton's 87.5 degrees), and
+// putting the whole error on one face tilts it out of its own points. Each face turns about the centroid of its points
+// (turning about the origin of {B} would move it by their range times the
+// angle: 13 mm for 1.25 degrees at 0.6 m).
+Vec3 FaceCentroid(const Cluster& c, const std::vector<int>& idx, double tol, double cos_max,
+                  const Face& f, int* count_out = nullptr) {
+  Vec3 sum = Vec3::Zero();
+  int count = 0;
+  for (int i : idx)
+    if (std::abs(f.normal.dot(c.p.col(i)) - f.position) <= tol && c.n.col(i).dot(f.normal) >= cos_max) {
+      sum += c.p.col(i);
+      ++count;
+    }
+  if (count_out != nullptr) *count_out = count;
+  return count > 0 ? Vec3(sum / count) : Vec3(f.normal * f.position);
+}
+
+void SplitSquareError(const Cluster& c, const std::vector<int>& idx, double tol, double cos_max,
+                      Face* a, Face* b) {
+  int wa = 0, wb = 0;
+  const Vec3 ca = FaceCentroid(c, idx, tol, cos_max, *a, &wa),
+             cb = FaceCentroid(c, idx, tol, cos_max, *b, &wb);
+  // In the plane of the two normals: a at angle 0, b at phi. The square pair
+  // (t, t + 90 deg) nearest them, each face's share of the error inverse to
+  // its points (a small face's fit is the less sure).
+  const Vec3 e1 = a->normal, e2 = (b->normal - b->normal.dot(e1) * e1).normalized();
+  const double phi = std::atan2(b->normal.dot(e2), b->normal.dot(e1));
+  const double t = wa + wb > 0 ? double(wb) * (phi - M_PI / 2) / double(wa + wb) : 0.5 * (phi - M_PI / 2);
+  a->normal = std::cos(t) * e1 + std::sin(t) * e2;
+  b->normal = -std::sin(t) * e1 + std::cos(t) * e2;
+  a->position = a->normal.dot(ca);
+  b->position = b->normal.dot(cb);
+}
+
 Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved& near,
            const CompletionOptions& o) {
   const double tol = o.inlier_distance_m, cos_max = std::cos(o.max_normal_angle_rad);
@@ -734,13 +802,17 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
     model->Seed(StageSeed(o.seed, 3));
     Eigen::VectorXf coef;
     if (!RunRansac(model, o, &coef)) return Fail("box: no side face found");
-    Face f = ToFace(coef, c, side, o);
+    Face f = RefitFace(c, side, ToFace(coef, c, side, o), tol, kCosRefit);
     const Vec3 horizontal = f.normal - f.normal.dot(up) * up;
     if (std::abs(f.normal.dot(up)) > std::sin(o.max_axis_angle_rad) || horizontal.norm() < 1e-6)
       return Fail("box: the side face is " +
                   Fmt(std::asin(std::min(1.0, std::abs(f.normal.dot(up)))) * 180 / M_PI) +
                   " deg from vertical");
-    f.normal = horizontal.normalized();
+    {  // vertical, about its points
+      const Vec3 centre = FaceCentroid(c, side, tol, cos_max, f);
+      f.normal = horizontal.normalized();
+      f.position = f.normal.dot(centre);
+    }
     faces.push_back(f);
     axes.col(0) = f.normal;
     axes.col(1) = up.cross(f.normal);
@@ -754,7 +826,7 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
     model->Seed(StageSeed(o.seed, 3));
     Eigen::VectorXf coef;
     if (!RunRansac(model, o, &coef)) return Fail("box: no plane found");
-    faces.push_back(ToFace(coef, c, subset, o));
+    faces.push_back(RefitFace(c, subset, ToFace(coef, c, subset, o), tol, kCosRefit));
   }
   {  // A second face perpendicular to the first (its normal at least 60 degrees from it).
     const Vec3 n0 = faces[0].normal;
@@ -770,13 +842,14 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
     model->Seed(StageSeed(o.seed, 4));
     Eigen::VectorXf coef;
     if (!RunRansac(model, o, &coef)) return Fail("box: no second face");
-    Face f = ToFace(coef, c, rest, o);
+    Face f = RefitFace(c, rest, ToFace(coef, c, rest, o), tol, kCosRefit);
     if (std::abs(f.normal.dot(n0)) > std::sin(o.max_axis_angle_rad))
       return Fail("box: second face " +
                   Fmt(std::acos(std::min(1.0, std::abs(f.normal.dot(n0)))) * 180 / M_PI) +
                   " deg from the first, not perpendicular");
-    // Exactly perpendicular: the position is re-estimated below.
-    f.normal = (f.normal - f.normal.dot(n0) * n0).normalized();
+    // Exactly perpendicular, the error shared by both faces: the positions
+    // are re-estimated below.
+    SplitSquareError(c, subset, tol, cos_max, &faces[0], &f);
     faces.push_back(f);
   }
   axes.col(0) = faces[0].normal;
@@ -939,7 +1012,11 @@ Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved&
   fit.result.inlier_fraction = double(explained) / c.size();
   fit.result.rms_m =
       explained > 0 ? std::sqrt(sum_sq / explained) : std::numeric_limits<double>::infinity();
-  if (!Acceptable("box", fit.result.inlier_fraction, fit.result.rms_m, o, &fit.why)) return fit;
+  if (c.support ? !Acceptable("box", fit.result.inlier_fraction, fit.result.rms_m, o, &fit.why)
+                : !Acceptable("box", fit.result.inlier_fraction, fit.result.rms_m, o, &fit.why,
+                              o.min_box_inlier_fraction_no_support,
+                              "min_box_inlier_fraction_no_support"))
+    return fit;
 
   CompletionResult& res = fit.result;
   res.shape = CompletionShape::kBox;

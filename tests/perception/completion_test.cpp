@@ -395,6 +395,88 @@ TEST(Completion, SameInputSameOutput) {
   EXPECT_LT((a.center_m - c.center_m).norm(), 0.002);
 }
 
+// A carton-like prism whose side faces meet at `angle_deg` (a real box is a
+// degree or two off square), a x b across, h tall, standing on the table; with
+// `gable`, a 45-degree roof over the a side rises a / 2 above h.
+Solid Carton(double a, double b, double h, double angle_deg, bool gable) {
+  const double d = (90.0 - angle_deg) * M_PI / 180;
+  const Vec3 n0(1, 0, 0), n1(std::sin(d), std::cos(d), 0);
+  std::vector<std::pair<Vec3, double>> planes = {
+      {n0, a / 2}, {-n0, a / 2}, {n1, b / 2}, {-n1, b / 2}, {Vec3(0, 0, -1), 0.0}};
+  if (gable) {
+    const double r = a / 2, s = std::sqrt(0.5);
+    planes.push_back({Vec3(s, 0, s), s * (h + r)});
+    planes.push_back({Vec3(-s, 0, s), s * (h + r)});
+    planes.push_back({Vec3(0, 0, 1), h + r});
+  } else {
+    planes.push_back({Vec3(0, 0, 1), h});
+  }
+  return test::Polyhedron(planes, Vec3(0, 0, h / 2));
+}
+
+// Side faces 87 degrees apart: snapping one of them square to the other tilted
+// it 3 degrees out of its own points (4 mm over its width), and the box fit
+// found fewer than two faces. Without a support plane the error is shared by
+// both faces; with one, the first side face sets the yaw (each face is now
+// refitted to its own points first), and the other face's hidden twin leans
+// by the full 3 degrees.
+TEST(Completion, BoxFaces87DegreesApartAreABox) {
+  const Solid solid = Carton(0.09, 0.09, 0.16, 87.0, false);
+  const View v = Render(solid, Vec3(0, 0, 0.08), 0.7, 30, 40, 0.001);
+  const Eigen::Matrix3Xd normals = EstimatedNormals(v);
+  for (const bool support : {true, false}) {
+    const CompletionResult r =
+        CompleteCluster(v.points, normals, Vec3::Zero(),
+                        support ? std::optional<SupportPlane>(v.support) : std::nullopt);
+    ASSERT_EQ(r.shape, CompletionShape::kBox) << "support " << support << ": " << r.reason;
+    int near = 0;
+    for (Eigen::Index i = 0; i < r.points.cols(); ++i)
+      near += std::abs(solid.sdf(v.ToWorld(r.points.col(i)))) < 0.005;
+    EXPECT_GT(near, (support ? 0.9 : 0.95) * r.points.cols()) << "support " << support;
+    // Both hidden side faces, 9 x 16 cm each at 3 mm spacing.
+    EXPECT_GT(r.points.cols(), 0.8 * 2 * 0.09 * 0.16 / (0.003 * 0.003)) << "support " << support;
+  }
+}
+
+// A segmented gable-topped carton (no support plane): the roof, which no box
+// face explains, holds about a fifth of the view. The box is accepted at
+// min_box_inlier_fraction_no_support (0.65), and refused at the 0.8 the other
+// primitives need, and with a support plane (where a mirror is the fallback).
+TEST(Completion, GableTopCartonIsABoxAtTheBoxShare) {
+  const Solid solid = Carton(0.09, 0.09, 0.16, 90.0, true);
+  const View v = Render(solid, Vec3(0, 0, 0.08), 0.7, 35, 40, 0.001);
+  const Eigen::Matrix3Xd normals = EstimatedNormals(v);
+  const CompletionResult r = CompleteCluster(v.points, normals, Vec3::Zero(), std::nullopt);
+  ASSERT_EQ(r.shape, CompletionShape::kBox) << r.reason;
+  EXPECT_GT(r.inlier_fraction, 0.65);
+  EXPECT_LT(r.inlier_fraction, 0.8);
+  // The hidden side faces lie on the carton's walls up to the eaves. (A box
+  // does not model the roof: it encloses it, its top at the ridge, so above
+  // the eaves its hidden walls stand outside the roof.)
+  int sides = 0, near = 0;
+  for (Eigen::Index i = 0; i < r.points.cols(); ++i) {
+    const Vec3 p = v.ToWorld(r.points.col(i));
+    if (std::abs(v.DirToWorld(r.normals.col(i)).z()) > 0.5 || p.z() > 0.16) continue;
+    ++sides;
+    near += std::abs(solid.sdf(p)) < 0.004;
+  }
+  EXPECT_GT(sides, 0.8 * 2 * 0.09 * 0.16 / (0.003 * 0.003));
+  EXPECT_GT(near, 0.95 * sides);
+  CompletionOptions strict;
+  strict.method = CompletionMethod::kPrimitive;
+  strict.min_box_inlier_fraction_no_support = 0.8;
+  const CompletionResult refused = CompleteCluster(v.points, normals, Vec3::Zero(), std::nullopt, strict);
+  EXPECT_NE(refused.shape, CompletionShape::kBox);
+  EXPECT_NE(refused.reason.find("box: explains"), std::string::npos) << refused.reason;
+  EXPECT_NE(refused.reason.find("min_box_inlier_fraction_no_support 0.8"), std::string::npos)
+      << refused.reason;
+  CompletionOptions primitive;
+  primitive.method = CompletionMethod::kPrimitive;
+  const CompletionResult supported = CompleteCluster(v.points, normals, Vec3::Zero(), v.support, primitive);
+  EXPECT_NE(supported.shape, CompletionShape::kBox);
+  EXPECT_NE(supported.reason.find("min_inlier_fraction 0.8"), std::string::npos) << supported.reason;
+}
+
 }  // namespace
 }  // namespace graspeval::perception
 

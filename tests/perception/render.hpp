@@ -7,6 +7,7 @@
 #include <functional>
 #include <random>
 #include <vector>
+#include <utility>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -96,6 +97,42 @@ inline Solid Box(const Vec3& size, double yaw) {
   s.sdf = [R, c, half](const Vec3& p_w) {
     const Vec3 q = (R.transpose() * (p_w - c)).cwiseAbs() - half;
     return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
+  };
+  return s;
+}
+
+// The convex solid n_i . p <= d_i over all planes (n_i unit, outward), with
+// `centre` inside. Its sdf is max_i (n_i . p - d_i): exact inside and on the
+// faces, a lower bound beyond edges and corners.
+inline Solid Polyhedron(const std::vector<std::pair<Vec3, double>>& planes, const Vec3& centre) {
+  Solid s;
+  s.centre = centre;
+  s.intersect = [planes](const Vec3& o, const Vec3& d) {
+    double t0 = -1e9, t1 = 1e9;
+    Vec3 normal = Vec3::Zero();
+    for (const auto& [n, off] : planes) {
+      const double dn = n.dot(d), gap = off - n.dot(o);  // n.(o + t d) <= off
+      if (std::abs(dn) < 1e-12) {
+        if (gap < 0) return Hit{};
+        continue;
+      }
+      const double t = gap / dn;
+      if (dn < 0) {  // entering
+        if (t > t0) {
+          t0 = t;
+          normal = n;
+        }
+      } else {
+        t1 = std::min(t1, t);
+      }
+    }
+    if (t0 > t1 || t0 <= 0) return Hit{};
+    return Hit{t0, normal};
+  };
+  s.sdf = [planes](const Vec3& p) {
+    double m = -1e9;
+    for (const auto& [n, off] : planes) m = std::max(m, n.dot(p) - off);
+    return m;
   };
   return s;
 }

@@ -1,6 +1,6 @@
 // Three-finger grasps on the shared YCB meshes and segmented object clouds
 // with the three-finger presets: at least five distinct holding grasps per
-// object with the best preset (two known misses, below), and each is checked
+// object with the best preset (one known miss, below), and each is checked
 // here independently of the contact search: every contact on the surface,
 // every fingertip touching it and none inside it, no palm or finger link box
 // overlapping the object. The counts are printed for the README's table.
@@ -26,10 +26,8 @@ struct Item {
   const char* name;
   bool mesh;
   const char* rel;
-  // Five distinct holding grasps are found with at least one preset. The two
-  // misses (see the README): the milk carton's partial view is a face wider
-  // than the hands' 155 mm opening seen from the front (every approach from
-  // the sensor's side collides or misses), and the sparse 397-point bunny
+  // Five distinct holding grasps are found with at least one preset. The
+  // known miss (see the README): the sparse 397-point bunny
   // scan is seen from one side only, so the fingertips that touch all push
   // from the front (cannot_hold), and the other candidates collide or miss.
   bool expect_holding;
@@ -39,7 +37,7 @@ const Item kItems[] = {
     {"ycb_003_cracker_box", true, "meshes/ycb_003_cracker_box/textured_simple_reoriented.obj", true},
     {"ycb_005_tomato_soup_can", true, "meshes/ycb_005_tomato_soup_can/textured_simple_reoriented.obj", true},
     {"ycb_006_mustard_bottle", true, "meshes/ycb_006_mustard_bottle/textured_simple_reoriented.obj", true},
-    {"pcl_milk_color", false, "clouds/objects/pcl_milk_color.pcd", false},
+    {"pcl_milk_color", false, "clouds/objects/pcl_milk_color.pcd", true},
     {"gpd_krylon", false, "clouds/objects/gpd_krylon.pcd", true},
     {"pcl_bun0", false, "clouds/objects/pcl_bun0.pcd", false},
 };
@@ -143,7 +141,11 @@ void CheckGrasps(const pipeline::RankResult& result, const collision::MultiFinge
         } else {
           for (Eigen::Index j = 0; j < pts.cols(); ++j)
             if (pts.col(j).allFinite()) d_surface = std::min(d_surface, (pts.col(j) - p).norm());
-          EXPECT_LT(d_surface, 0.003) << "contact " << i << " of grasp " << g.rank;
+          // Within 4 mm of a point: the contact is the centroid of the points
+          // in the band the fingertip first touches, and completed surface is
+          // a 3 mm grid (a centroid across a completed box's edge lies 3.3 mm
+          // from the nearest grid point on the carton).
+          EXPECT_LT(d_surface, 0.004) << "contact " << i << " of grasp " << g.rank;
         }
         // The fingertip, closed by its travel, touches the contact and holds no surface point inside.
         EXPECT_GT(g.travel_m[i], 0.0);

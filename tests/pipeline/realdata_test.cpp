@@ -3,6 +3,7 @@
 // no grasp that holds touches the support plane.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -154,6 +155,35 @@ TEST(RealRecordingPlanes, CurvedObjectsAloneHaveNoSupportAndFloorsKeepTheirs) {
   cli::LoadOptions lo;
   lo.prepare.plane_min_normal_agreement = 0.0;
   EXPECT_TRUE(cli::LoadScene(in, lo).prepared.support_plane.has_value());
+}
+
+// The milk carton is a box with a gable top whose side faces meet at about
+// 87 degrees. Segmented (no support plane), its box explains 0.71 of its
+// points and completes it; on the floor scene the box explains 0.69, under
+// the 0.8 a box needs where the visibility-checked mirror is the fallback.
+TEST(RealRecordingCarton, TheSegmentedCartonIsCompletedAsABox) {
+  auto carton = [](const char* rel) {
+    cli::SceneInput in;
+    in.cloud = RealData(rel);
+    const pipeline::PreparedScene scene = cli::LoadScene(in, cli::LoadOptions{}).prepared;
+    const pipeline::CompletedObject* best = nullptr;
+    for (const pipeline::CompletedObject& c : scene.completions)
+      if ((c.centroid_m - Eigen::Vector3d(-0.056, -0.137, 0.774)).norm() < 0.03) best = &c;
+    EXPECT_NE(best, nullptr) << rel;
+    return best != nullptr ? best->result : perception::CompletionResult{};
+  };
+  const perception::CompletionResult r = carton("clouds/objects/pcl_milk_color.pcd");
+  ASSERT_EQ(r.shape, perception::CompletionShape::kBox) << r.reason;
+  EXPECT_GT(r.inlier_fraction, 0.65);
+  // Two edges of about 9.5 cm across (the carton's square section) and the height.
+  Eigen::Vector3d e = r.extent_m;
+  std::sort(e.data(), e.data() + 3);
+  EXPECT_NEAR(e[0], 0.095, 0.015) << r.extent_m.transpose();
+  EXPECT_NEAR(e[1], 0.095, 0.015) << r.extent_m.transpose();
+  EXPECT_GT(e[2], 0.18);
+  const perception::CompletionResult floor = carton("clouds/scenes/pcl_milk_cartoon_all_small_clorox.pcd");
+  EXPECT_EQ(floor.shape, perception::CompletionShape::kMirror) << floor.reason;
+  EXPECT_NE(floor.reason.find("box: explains 0.6"), std::string::npos) << floor.reason;
 }
 
 INSTANTIATE_TEST_SUITE_P(AllRecordings, RealRecording, ::testing::ValuesIn(Recordings()),

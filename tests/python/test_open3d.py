@@ -35,7 +35,7 @@ def test_to_open3d_cloud_mesh_and_grippers(box_evaluator):
     cube = graspeval.read_mesh(realdata("meshes/pcl_cube.ply"))
     mesh = graspeval.to_open3d(cube)
     assert len(mesh.triangles) == 12
-    r = box_evaluator.rank(num_samples=150, top_k=3, seed=10)
+    r = box_evaluator.rank(num_samples=300, top_k=3, seed=10)
     grippers = graspeval.to_open3d(r, max_count=3)
     assert len(grippers) == len(r) == 3
     boxes = r.gripper_boxes(3)

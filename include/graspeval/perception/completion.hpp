@@ -70,6 +70,16 @@ struct CompletionOptions {
   /// A primitive is accepted when it explains at least this share of the usable
   /// points, in (0, 1].
   double min_inlier_fraction = 0.8;
+  /// ... except a box without a support plane (a segmented object), which
+  /// needs this share, in (0, 1]. Two square planar faces holding most of the
+  /// points seldom arise by chance, and real boxes carry what a box does not
+  /// explain: gable tops, flaps, bulging faces (the shared milk carton's box
+  /// explains 0.71 of its points, its gable top holds 16%). Without a support
+  /// plane `kAuto` has no mirror to fall back on, so the choice is this box or
+  /// nothing; with one, the visibility-checked mirror is the fallback and the
+  /// box needs min_inlier_fraction (on the truth benchmark's cracker box a
+  /// loose box on one more view cost 0.005 of precision).
+  double min_box_inlier_fraction_no_support = 0.65;
   /// ... and the RMS distance of the explained points to it is at most this,
   /// metres (> 0).
   double max_rms_m = 0.002;
