@@ -708,12 +708,18 @@ Face ToFace(const Eigen::VectorXf& coef, const Cluster& c, const std::vector<int
 // The refit takes only normals within 25 degrees (kCosRefit): points at an
 // edge, whose estimated normals blend two faces, would tilt it.
 constexpr double kCosRefit = 0.9063;
+
+// Point i within tol of face f, with its normal within acos(cos_max) of f's.
+bool NearFace(const Cluster& c, int i, const Face& f, double tol, double cos_max) {
+  return std::abs(f.normal.dot(c.p.col(i)) - f.position) <= tol && c.n.col(i).dot(f.normal) >= cos_max;
+}
+
 Face RefitFace(const Cluster& c, const std::vector<int>& idx, const Face& f, double tol,
                double cos_max) {
   Vec3 mean = Vec3::Zero();
   int count = 0;
   for (int i : idx)
-    if (std::abs(f.normal.dot(c.p.col(i)) - f.position) <= tol && c.n.col(i).dot(f.normal) >= cos_max) {
+    if (NearFace(c, i, f, tol, cos_max)) {
       mean += c.p.col(i);
       ++count;
     }
@@ -721,7 +727,7 @@ Face RefitFace(const Cluster& c, const std::vector<int>& idx, const Face& f, dou
   mean /= count;
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   for (int i : idx)
-    if (std::abs(f.normal.dot(c.p.col(i)) - f.position) <= tol && c.n.col(i).dot(f.normal) >= cos_max) {
+    if (NearFace(c, i, f, tol, cos_max)) {
       const Vec3 d = c.p.col(i) - mean;
       cov += d * d.transpose();
     }
@@ -731,18 +737,16 @@ Face RefitFace(const Cluster& c, const std::vector<int>& idx, const Face& f, dou
   return Face{n, n.dot(mean)};
 }
 
-// The orthonormal pair nearest two nearly perpendicular face normals, the
-// error shared by both faces in proportion to the other's points: a real
-// box's faces are a degree or two off square (a carton's 87.5 degrees), and
-// putting the whole error on one face tilts it out of its own points. Each face turns about the centroid of its points
-// (turning about the origin of {B} would move it by their range times the
-// angle: 13 mm for 1.25 degrees at 0.6 m).
+// The centroid of the points of `idx` near face f (NearFace), and their
+// count: the point a face is turned about (turning it about the origin of {B}
+// would move it by the points' range times the angle: 13 mm for 1.25 degrees
+// at 0.6 m).
 Vec3 FaceCentroid(const Cluster& c, const std::vector<int>& idx, double tol, double cos_max,
                   const Face& f, int* count_out = nullptr) {
   Vec3 sum = Vec3::Zero();
   int count = 0;
   for (int i : idx)
-    if (std::abs(f.normal.dot(c.p.col(i)) - f.position) <= tol && c.n.col(i).dot(f.normal) >= cos_max) {
+    if (NearFace(c, i, f, tol, cos_max)) {
       sum += c.p.col(i);
       ++count;
     }
@@ -750,6 +754,11 @@ Vec3 FaceCentroid(const Cluster& c, const std::vector<int>& idx, double tol, dou
   return count > 0 ? Vec3(sum / count) : Vec3(f.normal * f.position);
 }
 
+// The orthonormal pair nearest two nearly perpendicular face normals, the
+// error shared by both faces in proportion to the other's points: a real
+// box's faces are a degree or two off square (a carton's 87.5 degrees), and
+// putting the whole error on one face tilts it out of its own points. Each
+// face turns about its points' centroid.
 void SplitSquareError(const Cluster& c, const std::vector<int>& idx, double tol, double cos_max,
                       Face* a, Face* b) {
   int wa = 0, wb = 0;
