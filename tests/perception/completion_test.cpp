@@ -352,6 +352,9 @@ TEST(Completion, BadArgumentsThrowNamingTheField) {
   o.min_inlier_fraction = 1.5;
   throws_with(o, "min_inlier_fraction");
   o = {};
+  o.min_box_inlier_fraction_no_support = 0.0;
+  throws_with(o, "min_box_inlier_fraction_no_support");
+  o = {};
   o.max_radius_m = o.min_radius_m;
   throws_with(o, "max_radius_m");
   o = {};
