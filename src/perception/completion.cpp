@@ -702,39 +702,9 @@ Face ToFace(const Eigen::VectorXf& coef, const Cluster& c, const std::vector<int
   return f;
 }
 
-// The least-squares plane of the points of `idx` within `tol` of face f whose
-// normals agree with it (cos >= cos_max), oriented like f: RANSAC's plane goes
-// through three points, and a 1 degree error over a 10 cm face is 1.7 mm.
-// The refit takes only normals within 25 degrees (kCosRefit): points at an
-// edge, whose estimated normals blend two faces, would tilt it.
-constexpr double kCosRefit = 0.9063;
-
 // Point i within tol of face f, with its normal within acos(cos_max) of f's.
 bool NearFace(const Cluster& c, int i, const Face& f, double tol, double cos_max) {
   return std::abs(f.normal.dot(c.p.col(i)) - f.position) <= tol && c.n.col(i).dot(f.normal) >= cos_max;
-}
-
-Face RefitFace(const Cluster& c, const std::vector<int>& idx, const Face& f, double tol,
-               double cos_max) {
-  Vec3 mean = Vec3::Zero();
-  int count = 0;
-  for (int i : idx)
-    if (NearFace(c, i, f, tol, cos_max)) {
-      mean += c.p.col(i);
-      ++count;
-    }
-  if (count < 3) return f;
-  mean /= count;
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (int i : idx)
-    if (NearFace(c, i, f, tol, cos_max)) {
-      const Vec3 d = c.p.col(i) - mean;
-      cov += d * d.transpose();
-    }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-  Vec3 n = eig.eigenvectors().col(0);
-  if (n.dot(f.normal) < 0) n = -n;
-  return Face{n, n.dot(mean)};
 }
 
 // The centroid of the points of `idx` near face f (NearFace), and their
@@ -752,6 +722,30 @@ Vec3 FaceCentroid(const Cluster& c, const std::vector<int>& idx, double tol, dou
     }
   if (count_out != nullptr) *count_out = count;
   return count > 0 ? Vec3(sum / count) : Vec3(f.normal * f.position);
+}
+
+// Normals within 25 degrees: the points a face is refitted to (points at an
+// edge, whose estimated normals blend two faces, would tilt it).
+constexpr double kCosRefit = 0.9063;
+
+// The least-squares plane of the points of `idx` near face f (NearFace with
+// cos_max), oriented like f: RANSAC's plane goes through three points, and a
+// 1 degree error over a 10 cm face is 1.7 mm.
+Face RefitFace(const Cluster& c, const std::vector<int>& idx, const Face& f, double tol,
+               double cos_max) {
+  int count = 0;
+  const Vec3 mean = FaceCentroid(c, idx, tol, cos_max, f, &count);
+  if (count < 3) return f;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int i : idx)
+    if (NearFace(c, i, f, tol, cos_max)) {
+      const Vec3 d = c.p.col(i) - mean;
+      cov += d * d.transpose();
+    }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Vec3 n = eig.eigenvectors().col(0);
+  if (n.dot(f.normal) < 0) n = -n;
+  return Face{n, n.dot(mean)};
 }
 
 // The orthonormal pair nearest two nearly perpendicular face normals, the
@@ -779,10 +773,7 @@ void SplitSquareError(const Cluster& c, const std::vector<int>& idx, double tol,
 Fit FitBox(const Cluster& c, const std::vector<int>& subset, const NearObserved& near,
            const CompletionOptions& o) {
   const double tol = o.inlier_distance_m, cos_max = std::cos(o.max_normal_angle_rad);
-  auto on_face = [&](int i, const Face& f) {
-    return std::abs(f.normal.dot(c.p.col(i)) - f.position) <= tol &&
-           c.n.col(i).dot(f.normal) >= cos_max;
-  };
+  auto on_face = [&](int i, const Face& f) { return NearFace(c, i, f, tol, cos_max); };
   auto members = [&](const std::vector<int>& idx, const std::vector<Face>& faces, auto keep) {
     std::vector<int> out;
     for (int i : idx) {
