@@ -71,7 +71,9 @@ def prepare_scene(source, **options):
     mesh_sample_points: surface samples of a mesh (>= 10).
     completion: shape completion of each object on single views, "auto" (a
         fitted cylinder, box or sphere when one is accepted, else a mirror
-        checked against what the sensor saw), "primitive", "symmetry" or "none".
+        checked against what the sensor saw, or without a support plane the
+        hidden side of the points' convex hull), "primitive", "symmetry",
+        "hull" or "none".
         Completed points follow the sensor's in scene.cloud (scene.observed False).
     cluster_tolerance_m: object clusters for the completion (> 0).
     max_completed_extent_m: larger clusters are not completed (> 0).

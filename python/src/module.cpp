@@ -833,6 +833,10 @@ normals, the support plane, the collision scene and the viewpoint.)doc")
       .def_property_readonly("fused", [](const PyScene& s) { return s.prepared->fused; },
                              "viewpoint outside the bounds, but the points hide more than "
                              "max_occluded_fraction of themselves from it (a fused or whole-object cloud)")
+      .def_property_readonly("viewpoint_inferred",
+                             [](const PyScene& s) { return s.prepared->viewpoint_inferred; },
+                             "the viewpoint was inferred from the normals of a one-sided scan saved without "
+                             "its sensor position (PrepareOptions::infer_viewpoint_min_normal_resultant)")
       .def_property_readonly("occluded_fraction",
                              [](const PyScene& s) { return s.prepared->occluded_fraction; },
                              "share of the points behind others as seen from the viewpoint (NaN: not measured)")
@@ -895,7 +899,8 @@ normals, the support plane, the collision scene and the viewpoint.)doc")
         o.completion.method = NamedEnum<perception::CompletionMethod>(
             completion, "completion",
             {perception::CompletionMethod::kNone, perception::CompletionMethod::kPrimitive,
-             perception::CompletionMethod::kSymmetry, perception::CompletionMethod::kAuto});
+             perception::CompletionMethod::kSymmetry, perception::CompletionMethod::kHull,
+             perception::CompletionMethod::kAuto});
         o.cluster_tolerance_m = cluster_tolerance_m;
         o.max_completed_extent_m = max_completed_extent_m;
         if (threads < 1 || threads > 256) ValueError("threads: must be in [1, 256]");

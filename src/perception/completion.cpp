@@ -1,6 +1,6 @@
 // Shape completion of one single-view cluster: primitives fitted with PCL's
-// sample consensus models, or a mirror plane scored against a virtual range
-// image of the observed points.
+// sample consensus models, a mirror plane scored against a virtual range
+// image of the observed points, or the hidden side of their convex hull.
 #include "graspeval/perception/completion.hpp"
 
 #include <algorithm>
@@ -25,6 +25,7 @@
 #include <pcl/sample_consensus/sac_model_cylinder.h>
 #include <pcl/sample_consensus/sac_model_plane.h>
 #include <pcl/sample_consensus/sac_model_sphere.h>
+#include <pcl/surface/convex_hull.h>
 
 #include "range_image.hpp"
 #include "util/usable_point.hpp"
@@ -43,6 +44,8 @@ const char* ToString(CompletionShape shape) {
       return "sphere";
     case CompletionShape::kMirror:
       return "mirror";
+    case CompletionShape::kHull:
+      return "hull";
   }
   return "unknown";
 }
@@ -57,6 +60,8 @@ const char* ToString(CompletionMethod method) {
       return "symmetry";
     case CompletionMethod::kAuto:
       return "auto";
+    case CompletionMethod::kHull:
+      return "hull";
   }
   return "unknown";
 }
@@ -85,6 +90,7 @@ void CompletionOptions::Validate() const {
     case CompletionMethod::kPrimitive:
     case CompletionMethod::kSymmetry:
     case CompletionMethod::kAuto:
+    case CompletionMethod::kHull:
       break;
     default:
       bad("method", "unknown value");
@@ -92,6 +98,7 @@ void CompletionOptions::Validate() const {
   positive(inlier_distance_m, "inlier_distance_m");
   fraction(min_inlier_fraction, "min_inlier_fraction");
   fraction(min_box_inlier_fraction_no_support, "min_box_inlier_fraction_no_support");
+  fraction(min_hull_inlier_fraction, "min_hull_inlier_fraction");
   positive(max_rms_m, "max_rms_m");
   if (min_points < 10) bad("min_points", "must be >= 10");
   positive(point_spacing_m, "point_spacing_m");
@@ -1236,6 +1243,100 @@ Fit CompleteBySymmetry(const Cluster& c, const CompletionOptions& o) {
 }
 
 // ---------------------------------------------------------------------------
+// Convex hull.
+
+Fit CompleteByHull(const Cluster& c, const CompletionOptions& o) {
+  // Relative to the centroid, for single-precision headroom.
+  PclCloud::Ptr cloud(new PclCloud);
+  cloud->resize(std::size_t(c.size()));
+  for (int i = 0; i < c.size(); ++i)
+    (*cloud)[std::size_t(i)].getVector3fMap() = (c.p.col(i) - c.centroid).cast<float>();
+  PclCloud vertices;
+  std::vector<pcl::Vertices> polygons;
+  {
+    pcl::ConvexHull<pcl::PointXYZ> hull;
+    hull.setInputCloud(cloud);
+    hull.setDimension(3);
+    hull.reconstruct(vertices, polygons);
+  }
+  // Triangles (a fan per polygon) with outward unit normals: the centroid,
+  // the origin here, lies inside the hull.
+  struct Facet {
+    Vec3 a, b, c, n;
+    double height, area;
+  };
+  std::vector<Facet> facets;
+  for (const pcl::Vertices& poly : polygons) {
+    if (poly.vertices.size() < 3) continue;
+    auto at = [&](std::size_t k) { return Vec3(vertices[poly.vertices[k]].getVector3fMap().cast<double>()); };
+    for (std::size_t k = 1; k + 1 < poly.vertices.size(); ++k) {
+      Facet f{at(0), at(k), at(k + 1), Vec3::Zero(), 0, 0};
+      const Vec3 cross = (f.b - f.a).cross(f.c - f.a);
+      f.area = 0.5 * cross.norm();
+      if (!(f.area > 1e-12)) continue;
+      f.n = cross.normalized();
+      f.height = f.n.dot(f.a);
+      if (f.height < 0) {
+        f.n = -f.n;
+        f.height = -f.height;
+      }
+      facets.push_back(f);
+    }
+  }
+  if (facets.size() < 4) return Fail("hull: no three-dimensional convex hull (" + std::to_string(facets.size()) + " facets)");
+  // Each point's depth inside the hull: its distance to the nearest facet plane.
+  int inliers = 0;
+  double square_sum = 0;
+  for (int i = 0; i < c.size(); ++i) {
+    const Vec3 x = c.p.col(i) - c.centroid;
+    double depth = std::numeric_limits<double>::infinity();
+    for (const Facet& f : facets) depth = std::min(depth, f.height - f.n.dot(x));
+    depth = std::max(depth, 0.0);
+    if (depth <= o.inlier_distance_m) {
+      ++inliers;
+      square_sum += depth * depth;
+    }
+  }
+  Fit fit;
+  CompletionResult& res = fit.result;
+  res.shape = CompletionShape::kHull;
+  res.inlier_fraction = double(inliers) / double(c.size());
+  res.rms_m = inliers > 0 ? std::sqrt(square_sum / inliers) : 0.0;
+  res.center_m = c.centroid;
+  if (!(res.inlier_fraction >= o.min_hull_inlier_fraction))
+    return Fail("hull: explains " + Fmt(res.inlier_fraction) + " of the points < min_hull_inlier_fraction " +
+                Fmt(o.min_hull_inlier_fraction) + " (not convex enough)");
+  // Samples on the facets, one per point_spacing_m^2 (seeded), kept where the
+  // sensor could not have seen them.
+  const RangeImage image(c.p, c.centroid, c.viewpoint, o.visibility_bin_rad);
+  const NearObserved near(c.p, o.occlusion_gap_m);
+  HiddenSurface hidden(c, near, o);
+  std::mt19937 rng(StageSeed(o.seed, 7));
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double per_point = o.point_spacing_m * o.point_spacing_m;
+  for (const Facet& f : facets) {
+    // Whole samples by area, the remainder drawn, so small facets are not all lost.
+    const double expected = f.area / per_point;
+    const long count = long(expected) + (unit(rng) < expected - std::floor(expected) ? 1 : 0);
+    for (long k = 0; k < count; ++k) {
+      double u = unit(rng), v = unit(rng);
+      if (u + v > 1) {
+        u = 1 - u;
+        v = 1 - v;
+      }
+      const Vec3 q = c.centroid + f.a + u * (f.b - f.a) + v * (f.c - f.a);
+      double behind = 0;
+      if (image.Classify(q, o.visibility_tolerance_m, &behind) != RangeImage::kBehind) continue;
+      hidden.Offer(q, f.n);
+    }
+  }
+  hidden.MoveTo(&res);
+  if (res.points.cols() == 0) return Fail("hull: no facet lies hidden from the sensor");
+  fit.ok = true;
+  return fit;
+}
+
+// ---------------------------------------------------------------------------
 
 // Share of the points within inlier_distance_m of their least-squares plane.
 double PlanarShare(const Cluster& c, double tol) {
@@ -1306,9 +1407,17 @@ CompletionResult CompleteCluster(PointsView points, NormalsView normals,
     }
     why = f.why;
   }
-  if (options.method == CompletionMethod::kAuto && !c.support) {
-    why += (why.empty() ? "" : "; ") +
-           std::string("symmetry: not tried without a support plane (method auto)");
+  if (options.method == CompletionMethod::kHull ||
+      (options.method == CompletionMethod::kAuto && !c.support)) {
+    // Without a support plane a mirror has only the view ray to stand on
+    // (CompleteBySymmetry): auto closes the hull instead.
+    Fit f = CompleteByHull(c, options);
+    if (f.ok) {
+      f.result.num_used = used;
+      f.result.reason = why;
+      return f.result;
+    }
+    why += (why.empty() ? "" : "; ") + f.why;
   } else if (options.method == CompletionMethod::kSymmetry ||
              options.method == CompletionMethod::kAuto) {
     Fit f = CompleteBySymmetry(c, options);
@@ -1369,6 +1478,7 @@ double PrimitiveSurface(const CompletionResult& r, const Eigen::Vector3d& p, Eig
       return best;
     }
     case CompletionShape::kMirror:
+    case CompletionShape::kHull:
     case CompletionShape::kNone:
       break;
   }

@@ -291,6 +291,7 @@ GraspResult Evaluator::EvaluateCandidate(const Eigen::Matrix4d& X_BG, int candid
     r.contact_observed[i] = IsObserved(r.contacts[i].position) ? 1 : 0;
     if (!r.contact_observed[i]) ++r.inferred_contacts;
   }
+  r.reason = g.reason;
   switch (g.status) {
     case collision::GeometryStatus::kInCollision: r.status = GraspStatus::kInCollision; return r;
     case collision::GeometryStatus::kNoContact: r.status = GraspStatus::kNoContact; return r;
@@ -299,6 +300,8 @@ GraspResult Evaluator::EvaluateCandidate(const Eigen::Matrix4d& X_BG, int candid
   }
   if (r.inferred_contacts > 0 && options_.inferred == InferredPolicy::kReject) {
     r.status = GraspStatus::kInferredContact;
+    r.reason = std::to_string(r.inferred_contacts) + " of " + std::to_string(r.contacts.size()) +
+               " contacts lie on completed (unseen) surface";
     return r;
   }
   mechanics::GraspInput input;
@@ -313,9 +316,10 @@ GraspResult Evaluator::EvaluateCandidate(const Eigen::Matrix4d& X_BG, int candid
     input.Validate();
     r.metrics.required_force.push_back(mechanics::EvaluateRequiredForce(input, gravity, &metrics_ws));
     if (input.contacts.size() == 2) r.metrics.antipodal = mechanics::EvaluateAntipodal(input);
-  } catch (const std::invalid_argument&) {
+  } catch (const std::invalid_argument& e) {
     // Contacts the mechanics cannot use (coincident points, zero normal).
     r.status = GraspStatus::kDegenerateNormals;
+    r.reason = std::string("the mechanics cannot use the contacts: ") + e.what();
     return r;
   }
   // Force closure is evaluated for grasps that hold, and for cannot_hold ones
@@ -332,17 +336,29 @@ GraspResult Evaluator::EvaluateCandidate(const Eigen::Matrix4d& X_BG, int candid
   };
   const mechanics::RequiredForceResult& rf = r.metrics.required_force.front();
   switch (rf.status) {
-    case mechanics::RequiredForceStatus::kSolverFailed: r.status = GraspStatus::kSolverFailed; return r;
+    case mechanics::RequiredForceStatus::kSolverFailed:
+      r.status = GraspStatus::kSolverFailed;
+      r.reason = "the required-force problem against " + rf.name + " was not solved to tolerance";
+      return r;
     case mechanics::RequiredForceStatus::kInfeasible: break;
     case mechanics::RequiredForceStatus::kSolved: break;
   }
   if (rf.status == mechanics::RequiredForceStatus::kInfeasible || !(rf.max_normal_force_n <= max_grip_force_n_)) {
     r.status = GraspStatus::kCannotHold;
     if (explain_rejected) force_closure();
+    if (rf.status == mechanics::RequiredForceStatus::kInfeasible) {
+      r.reason = "no contact forces inside the friction cones resist " + rf.name;
+    } else {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "resisting %s takes %.4g N at one contact, above the %.4g N limit",
+                    rf.name.c_str(), rf.max_normal_force_n, max_grip_force_n_);
+      r.reason = buf;
+    }
     return r;
   }
   if (!force_closure()) {
     r.status = GraspStatus::kDegenerateNormals;
+    r.reason = "the force-closure test cannot use the contacts";
     return r;
   }
   r.status = GraspStatus::kOk;

@@ -162,7 +162,8 @@ void CompleteObjects(PreparedScene* out, const PrepareOptions& o) {
   if (o.snap_normals_to_primitives && out->normals_estimated) {
     for (const CompletedObject& c : done) {
       if (c.result.shape == perception::CompletionShape::kNone ||
-          c.result.shape == perception::CompletionShape::kMirror)
+          c.result.shape == perception::CompletionShape::kMirror ||
+          c.result.shape == perception::CompletionShape::kHull)
         continue;
       for (const int i : members[static_cast<size_t>(c.cluster)]) {
         Eigen::Vector3d n;
@@ -207,6 +208,39 @@ void CompleteObjects(PreparedScene* out, const PrepareOptions& o) {
   out->completions = std::move(done);
 }
 
+// A fused-looking cloud whose outward normals share a direction is one side of
+// an object (PrepareOptions::infer_viewpoint_min_normal_resultant): the sensor
+// is put beyond the points along the normals' mean, and the cloud becomes a
+// single view when its points do not hide one another from there. The
+// normals keep their outward orientation: the inferred viewpoint is only near
+// the true one, and turning them towards it would flip silhouette normals.
+void InferViewpoint(Cloud* cloud, const Box& box, const PrepareOptions& options, PreparedScene* out) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), centroid = Eigen::Vector3d::Zero();
+  long usable = 0;
+  for (Eigen::Index i = 0; i < cloud->size(); ++i) {
+    const Eigen::Vector3d p = cloud->points.col(i), n = cloud->normals.col(i);
+    const double len = n.norm();
+    if (!p.allFinite() || !n.allFinite() || !(len > 0.0)) continue;
+    sum += n / len;
+    centroid += p;
+    ++usable;
+  }
+  if (usable < 10) return;
+  const Eigen::Vector3d mean = sum / static_cast<double>(usable);
+  if (!(mean.norm() >= options.infer_viewpoint_min_normal_resultant)) return;
+  centroid /= static_cast<double>(usable);
+  const Eigen::Vector3d viewpoint =
+      centroid + (0.5 * (box.hi - box.lo).norm() + options.inferred_viewpoint_distance_m) * mean.normalized();
+  const double occluded = perception::OccludedFraction(cloud->points, viewpoint);
+  if (!(occluded <= options.max_occluded_fraction)) return;
+  out->viewpoint_B = viewpoint;
+  out->occluded_fraction = occluded;
+  out->single_view = true;
+  out->fused = false;
+  out->viewpoint_inferred = true;
+  cloud->viewpoint = viewpoint;
+}
+
 }  // namespace
 
 perception::NormalOptions PrepareOptions::DefaultNormals() {
@@ -237,6 +271,10 @@ void PrepareOptions::Validate() const {
     bad("max_completed_extent_m", "must be finite and > 0");
   if (!(max_occluded_fraction >= 0.0 && max_occluded_fraction <= 1.0))
     bad("max_occluded_fraction", "must be in [0, 1]");
+  if (!(infer_viewpoint_min_normal_resultant > 0.0 && infer_viewpoint_min_normal_resultant <= 1.0))
+    bad("infer_viewpoint_min_normal_resultant", "must be in (0, 1]");
+  if (!(inferred_viewpoint_distance_m > 0.0) || !std::isfinite(inferred_viewpoint_distance_m))
+    bad("inferred_viewpoint_distance_m", "must be finite and > 0");
   if (num_threads < 1 || num_threads > 256) bad("num_threads", "must be in [1, 256]");
   if (mesh_sample_points < 10 || mesh_sample_points > 10'000'000)
     bad("mesh_sample_points", "must be in [10, 1e7]");
@@ -280,6 +318,23 @@ PreparedScene PrepareScene(Cloud cloud, const PrepareOptions& options) {
       out.silhouette_corrected =
           perception::CorrectSilhouetteNormals(&cloud, out.viewpoint_B, options.silhouette)
               .corrected;
+  } else if (out.single_view) {
+    // What the sensor saw faces the sensor. When most file normals face away
+    // from it they follow another convention (inward, or towards another
+    // viewpoint) and are turned towards it; a few facing away are left alone
+    // (a cloud merged from several views keeps its far sides' normals).
+    long usable = 0, away = 0;
+    for (Eigen::Index i = 0; i < cloud.size(); ++i) {
+      const Eigen::Vector3d n = cloud.normals.col(i);
+      if (!cloud.points.col(i).allFinite() || !n.allFinite() || !(n.norm() > 0.0)) continue;
+      ++usable;
+      if (n.dot(out.viewpoint_B - cloud.points.col(i)) < 0.0) ++away;
+    }
+    if (2 * away > usable) {
+      perception::OrientNormals(cloud.points, &cloud.normals, perception::NormalOrientation::kViewpoint,
+                                out.viewpoint_B);
+      out.normals_reoriented = true;
+    }
   } else if (out.fused) {
     long usable = 0, facing = 0;
     for (Eigen::Index i = 0; i < cloud.size(); ++i) {
@@ -294,6 +349,8 @@ PreparedScene PrepareScene(Cloud cloud, const PrepareOptions& options) {
       out.normals_reoriented = true;
     }
   }
+  if (out.fused && !options.viewpoint_B && cloud.has_normals() && !cloud.organized())
+    InferViewpoint(&cloud, box, options, &out);
   out.timings.normals_s = Since(t);
 
   t = Clock::now();

@@ -47,6 +47,7 @@ nlohmann::json GraspJson(const pipeline::GraspResult& g) {
   j["contacts"] = contacts;
   j["inferred_contacts"] = g.inferred_contacts;
   if (g.finger >= 0) j["finger"] = g.finger;
+  if (!g.reason.empty()) j["reason"] = g.reason;
   nlohmann::json metrics = nlohmann::json::object();
   if (g.metrics.force_closure)
     metrics["force_closure"] = {{"value", g.metrics.force_closure->value},

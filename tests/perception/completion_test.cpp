@@ -287,6 +287,70 @@ TEST(Completion, AutoFallsBackToSymmetryWhenNoPrimitiveFits) {
   ExpectCompletesTheSolid(r, v, bottle, 0.003);
 }
 
+// An ellipsoid (no cylinder, box or sphere explains it) seen from one side
+// with no support plane: auto closes the convex hull of the view. The true
+// solid contains that hull, so every generated point lies inside it or on it;
+// each lies behind the observed surface, faces away from the sensor or has
+// no observed point near it, and the cap covers the silhouette.
+TEST(Completion, HullClosesAConvexObjectWithoutASupport) {
+  const Vec3 a(0.05, 0.03, 0.02), c(0.0, 0.0, 0.2);
+  const Solid solid = test::Ellipsoid(a, c);
+  const View v = Render(solid, c, 0.6, 10, 0);
+  ASSERT_GT(v.points.cols(), 1000);
+  const CompletionResult r = CompleteCluster(v.points, v.normals, Vec3::Zero(), std::nullopt);
+  ASSERT_EQ(r.shape, CompletionShape::kHull) << r.reason;
+  EXPECT_NE(r.reason.find("no primitive accepted"), std::string::npos) << r.reason;
+  EXPECT_GT(r.inlier_fraction, 0.95);
+  ASSERT_GT(r.points.cols(), 0);
+  const CompletionOptions o;
+  for (Eigen::Index i = 0; i < r.points.cols(); ++i) {
+    const Vec3 p_B = r.points.col(i), n_B = r.normals.col(i);
+    ASSERT_LT(solid.sdf(v.ToWorld(p_B)), 1e-4) << "outside the true solid: " << i;
+    ASSERT_NEAR(n_B.norm(), 1.0, 1e-9);
+    // On a ray that meets the solid, and not before it does (not in seen free space).
+    const Hit first = solid.intersect(v.p_WB, v.R_WB * p_B.normalized());
+    ASSERT_GE(first.t, 0) << i;
+    EXPECT_GE(p_B.norm(), first.t - 1e-6) << i;
+    if (n_B.dot(-p_B) >= 0) {
+      double nearest = 1e9;
+      for (Eigen::Index j = 0; j < v.points.cols(); ++j) nearest = std::min(nearest, (v.points.col(j) - p_B).norm());
+      ASSERT_GT(nearest, o.occlusion_gap_m - 1e-9) << "front-facing generated point next to observed ones: " << i;
+    }
+  }
+  // Seen from +x (10 degrees up), the silhouette is about pi * 0.03 * 0.02;
+  // the hidden cap spans at least that area at one point per 3 mm square.
+  EXPECT_GT(r.points.cols(), 0.7 * M_PI * a.y() * a.z() / (o.point_spacing_m * o.point_spacing_m));
+  // The same with the hull asked for, and with a support plane only when asked.
+  CompletionOptions hull;
+  hull.method = CompletionMethod::kHull;
+  EXPECT_EQ(CompleteCluster(v.points, v.normals, Vec3::Zero(), std::nullopt, hull).points, r.points);
+  const CompletionResult on_table = CompleteCluster(v.points, v.normals, Vec3::Zero(), v.support);
+  EXPECT_NE(on_table.shape, CompletionShape::kHull);
+}
+
+// Points scattered through a volume (foliage, a cloud of sensor noise) are no
+// surface: most of them lie deep inside their hull, so the hull is refused,
+// naming the threshold.
+TEST(Completion, HullRefusesPointsFarFromItsSurface) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::Matrix3Xd p(3, 3000), n(3, 3000);
+  for (int i = 0; i < 3000;) {
+    const Vec3 x(u(rng), u(rng), u(rng)), d(u(rng), u(rng), u(rng));
+    if (x.norm() > 1.0 || d.norm() < 0.1) continue;
+    p.col(i) = Vec3(0, 0, 0.6) + 0.05 * x;
+    n.col(i++) = d.normalized();
+  }
+  CompletionOptions o;
+  o.method = CompletionMethod::kHull;
+  const CompletionResult r = CompleteCluster(p, n, Vec3::Zero(), std::nullopt, o);
+  EXPECT_EQ(r.shape, CompletionShape::kNone);
+  EXPECT_NE(r.reason.find("min_hull_inlier_fraction"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.points.cols(), 0);
+  o.min_hull_inlier_fraction = 0.1;  // taken at a lower bar (a 3 mm shell of a 5 cm ball: 17% of its volume)
+  EXPECT_EQ(CompleteCluster(p, n, Vec3::Zero(), std::nullopt, o).shape, CompletionShape::kHull);
+}
+
 TEST(Completion, RefusesThinSheet) {
   // A flat 10 x 10 cm card facing the camera, 1 mm noise.
   std::mt19937 rng(5);
@@ -354,6 +418,9 @@ TEST(Completion, BadArgumentsThrowNamingTheField) {
   o = {};
   o.min_box_inlier_fraction_no_support = 0.0;
   throws_with(o, "min_box_inlier_fraction_no_support");
+  o = {};
+  o.min_hull_inlier_fraction = 1.5;
+  throws_with(o, "min_hull_inlier_fraction");
   o = {};
   o.max_radius_m = o.min_radius_m;
   throws_with(o, "max_radius_m");

@@ -32,6 +32,34 @@ struct Solid {
   Vec3 centre;
 };
 
+// An ellipsoid with semi-axes `a` along x, y, z of {W}, centred at `c`. Its
+// sdf is the first-order estimate (exact on the surface, within a few percent
+// of the distance nearby).
+inline Solid Ellipsoid(const Vec3& a, const Vec3& c) {
+  Solid s;
+  s.centre = c;
+  s.intersect = [a, c](const Vec3& o, const Vec3& d) {
+    // In the unit-sphere space x / a.
+    const Vec3 oo = (o - c).cwiseQuotient(a), dd = d.cwiseQuotient(a);
+    const double A = dd.squaredNorm(), B = 2 * oo.dot(dd), C = oo.squaredNorm() - 1, disc = B * B - 4 * A * C;
+    Hit h;
+    if (disc < 0) return h;
+    for (double t : {(-B - std::sqrt(disc)) / (2 * A), (-B + std::sqrt(disc)) / (2 * A)}) {
+      if (t <= 1e-9) continue;
+      const Vec3 p = o + t * d - c;
+      h = Hit{t, p.cwiseQuotient(a.cwiseProduct(a)).normalized()};
+      break;
+    }
+    return h;
+  };
+  s.sdf = [a, c](const Vec3& p) {
+    const Vec3 q = p - c;
+    const double k0 = q.cwiseQuotient(a).norm(), k1 = q.cwiseQuotient(a.cwiseProduct(a)).norm();
+    return k1 > 0 ? k0 * (k0 - 1) / k1 : -a.minCoeff();
+  };
+  return s;
+}
+
 inline Solid Cylinder(double r, double h) {
   Solid s;
   s.centre = Vec3(0, 0, h / 2);

@@ -81,8 +81,23 @@ TEST(CliRank, KeepRejectedListsStatusesWithoutRank) {
     EXPECT_TRUE(g["status"] == "in_collision" || g["status"] == "no_contact" || g["status"] == "degenerate_normals" ||
                 g["status"] == "cannot_hold" || g["status"] == "solver_failed")
         << g["status"];
+    // Every rejection says why in words: the part that collides, the finger
+    // that found nothing, the wrench that cannot be resisted.
+    ASSERT_TRUE(g.contains("reason") && g["reason"].is_string()) << g.dump();
+    const std::string why = g["reason"];
+    if (g["status"] == "in_collision") {
+      EXPECT_NE(why.find("hits"), std::string::npos) << why;
+    } else if (g["status"] == "no_contact") {
+      EXPECT_NE(why.find("meets no object"), std::string::npos) << why;
+    } else if (g["status"] == "cannot_hold") {
+      EXPECT_NE(why.find("gravity"), std::string::npos) << why;
+    } else {
+      EXPECT_FALSE(why.empty());
+    }
   }
   EXPECT_GT(rejected, 0);
+  for (const auto& g : j["grasps"])
+    if (g["status"] == "ok") EXPECT_FALSE(g.contains("reason")) << g.dump();
 }
 
 // Provenance: every contact says whether the sensor saw it, every grasp counts

@@ -26,10 +26,9 @@ struct Item {
   const char* name;
   bool mesh;
   const char* rel;
-  // Five distinct holding grasps are found with at least one preset. The
-  // known miss (see the README): the sparse 397-point bunny
-  // scan is seen from one side only, so the fingertips that touch all push
-  // from the front (cannot_hold), and the other candidates collide or miss.
+  // Five distinct holding grasps are found with at least one preset (false
+  // would mark a known miss: printed, not checked). The sparse 397-point
+  // bunny scan is seen from one side only; its back is the hull's.
   bool expect_holding;
 };
 
@@ -39,7 +38,7 @@ const Item kItems[] = {
     {"ycb_006_mustard_bottle", true, "meshes/ycb_006_mustard_bottle/textured_simple_reoriented.obj", true},
     {"pcl_milk_color", false, "clouds/objects/pcl_milk_color.pcd", true},
     {"gpd_krylon", false, "clouds/objects/gpd_krylon.pcd", true},
-    {"pcl_bun0", false, "clouds/objects/pcl_bun0.pcd", false},
+    {"pcl_bun0", false, "clouds/objects/pcl_bun0.pcd", true},
 };
 
 double SegmentPointDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& p) {
@@ -122,6 +121,17 @@ void CheckGrasps(const pipeline::RankResult& result, const collision::MultiFinge
   {
     const Eigen::Matrix3Xd& pts = prepared.cloud.points;
     collision::GeometryWorkspace ws;
+    // Median nearest-neighbour distance of the observed points (on up to 300 of them).
+    const Eigen::Index observed = static_cast<Eigen::Index>(std::count(prepared.observed.begin(), prepared.observed.end(), 1));
+    std::vector<double> nearest;
+    for (Eigen::Index i = 0; i < observed; i += std::max<Eigen::Index>(1, observed / 300)) {
+      double d = std::numeric_limits<double>::infinity();
+      for (Eigen::Index j = 0; j < observed; ++j)
+        if (j != i && pts.col(j).allFinite()) d = std::min(d, (pts.col(j) - pts.col(i)).norm());
+      if (std::isfinite(d)) nearest.push_back(d);
+    }
+    std::nth_element(nearest.begin(), nearest.begin() + nearest.size() / 2, nearest.end());
+    const double spacing_m = nearest.empty() ? 0.0 : nearest[nearest.size() / 2];
     for (const pipeline::GraspResult& g : result.grasps) {
       ASSERT_EQ(g.status, pipeline::GraspStatus::kOk);
       ASSERT_EQ(g.contacts.size(), 3u);
@@ -144,8 +154,9 @@ void CheckGrasps(const pipeline::RankResult& result, const collision::MultiFinge
           // Within 4 mm of a point: the contact is the centroid of the points
           // in the band the fingertip first touches, and completed surface is
           // a 3 mm grid (a centroid across a completed box's edge lies 3.3 mm
-          // from the nearest grid point on the carton).
-          EXPECT_LT(d_surface, 0.004) << "contact " << i << " of grasp " << g.rank;
+          // from the nearest grid point on the carton). On a sparser scan,
+          // within its median point spacing (the bunny's: 6.0 mm).
+          EXPECT_LT(d_surface, std::max(0.004, spacing_m)) << "contact " << i << " of grasp " << g.rank;
         }
         // The fingertip, closed by its travel, touches the contact and holds no surface point inside.
         EXPECT_GT(g.travel_m[i], 0.0);

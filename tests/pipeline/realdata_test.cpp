@@ -104,29 +104,53 @@ TEST_P(RealRecording, RanksWithContactsOnTheSurfaceAndNoneOnThePlane) {
   }
 }
 
-// The bunny scan hides half of its points from its VIEWPOINT 0 0 0: a fused
-// cloud, whose file normals (all facing that viewpoint, so inward on the far
-// side) are oriented outward; the CLI's loader and the library agree.
-TEST(RealRecordingBunny, TheMergedScanIsFusedWithOutwardNormals) {
+// The bunny scan is one range scan (Stanford's bun000, whose scanner looks
+// down -z of the mesh's frame) saved with PCL's default VIEWPOINT 0 0 0, below
+// the bunny, from where it hides half of its points. Its outward normals share
+// a direction (mean length 0.71), as one view's do and a closed surface's
+// never: the sensor is inferred along them, within 20 degrees of the
+// scanner's axis, and the scan is a single view whose hidden back is closed
+// by the convex hull. With the origin given as the viewpoint it is fused, its
+// file normals (all facing the origin, so inward on the far side) oriented
+// outward. The CLI's loader and the library agree.
+TEST(RealRecordingBunny, TheOneSidedScanIsASingleViewFromItsNormals) {
   cli::SceneInput in;
   in.cloud = RealData("clouds/objects/pcl_bun0.pcd");
   const cli::LoadedScene loaded = cli::LoadScene(in, cli::LoadOptions{});
   const pipeline::PreparedScene& scene = loaded.prepared;
-  EXPECT_FALSE(scene.single_view);
-  EXPECT_TRUE(scene.fused);
-  EXPECT_TRUE(scene.normals_reoriented);
-  EXPECT_GT(scene.occluded_fraction, 0.4);
-  EXPECT_EQ(scene.num_inferred, 0);
-  const Eigen::Vector3d c = scene.cloud.points.rowwise().mean();
-  long outward = 0, n = 0;
-  for (Eigen::Index i = 0; i < scene.cloud.size(); ++i) {
-    if (!scene.cloud.normals.col(i).allFinite()) continue;
-    ++n;
-    outward += scene.cloud.normals.col(i).dot(scene.cloud.points.col(i) - c) > 0.0;
-  }
+  EXPECT_TRUE(scene.single_view);
+  EXPECT_FALSE(scene.fused);
+  EXPECT_TRUE(scene.viewpoint_inferred);
+  EXPECT_LT(scene.occluded_fraction, 0.25);
+  const long observed = static_cast<long>(std::count(scene.observed.begin(), scene.observed.end(), 1));
+  const Eigen::Vector3d c = scene.cloud.points.leftCols(observed).rowwise().mean();
+  EXPECT_GT((scene.viewpoint_B - c).normalized().z(), std::cos(20.0 * M_PI / 180.0)) << scene.viewpoint_B.transpose();
+  ASSERT_EQ(scene.completions.size(), 1u);
+  EXPECT_EQ(scene.completions[0].result.shape, perception::CompletionShape::kHull) << scene.completions[0].result.reason;
+  EXPECT_GT(scene.num_inferred, observed);  // the hidden back, at 3 mm spacing
+  auto outward_share = [&](const pipeline::PreparedScene& p) {
+    long outward = 0, n = 0;
+    for (Eigen::Index i = 0; i < observed; ++i) {
+      if (!p.cloud.normals.col(i).allFinite()) continue;
+      ++n;
+      outward += p.cloud.normals.col(i).dot(p.cloud.points.col(i) - c) > 0.0;
+    }
+    return double(outward) / double(n);
+  };
   // Away from the centroid: 20% of the file's normals, 82% after the
   // orientation (the ears and the concave neck face their own way).
-  EXPECT_GT(double(outward) / double(n), 0.75);
+  EXPECT_GT(outward_share(scene), 0.75);
+
+  cli::LoadOptions origin;
+  origin.prepare.viewpoint_B = Eigen::Vector3d::Zero();
+  const pipeline::PreparedScene fused = cli::LoadScene(in, origin).prepared;
+  EXPECT_FALSE(fused.single_view);
+  EXPECT_TRUE(fused.fused);
+  EXPECT_FALSE(fused.viewpoint_inferred);
+  EXPECT_TRUE(fused.normals_reoriented);
+  EXPECT_GT(fused.occluded_fraction, 0.4);
+  EXPECT_EQ(fused.num_inferred, 0);
+  EXPECT_GT(outward_share(fused), 0.75);
 }
 
 // A support plane is a flat patch, not the 1 cm band of a plane through a
@@ -151,7 +175,7 @@ TEST(RealRecordingPlanes, CurvedObjectsAloneHaveNoSupportAndFloorsKeepTheirs) {
                   .support_plane.has_value());
   // The test can be turned off.
   cli::SceneInput in;
-  in.cloud = RealData("clouds/objects/pcl_bun0.pcd");
+  in.cloud = RealData("clouds/objects/gpd_krylon.pcd");
   cli::LoadOptions lo;
   lo.prepare.plane_min_normal_agreement = 0.0;
   EXPECT_TRUE(cli::LoadScene(in, lo).prepared.support_plane.has_value());

@@ -366,6 +366,101 @@ TEST(PrepareScene, AWholeObjectSeenFromOutsideIsFused) {
   EXPECT_EQ(behind_view, 0);
 }
 
+// A spherical cap of half angle `half_angle` about axis u (the side a scanner
+// on u saw), golden-spiral sampled by area; normals as WholeSphere's.
+Cloud SphereCap(const Eigen::Vector3d& c, double r, const Eigen::Vector3d& u, double half_angle, int n,
+                bool towards_viewpoint) {
+  const Eigen::Vector3d e1 = u.unitOrthogonal(), e2 = u.cross(e1);
+  Cloud s;
+  s.points.resize(3, n);
+  s.normals.resize(3, n);
+  const double golden = M_PI * (3.0 - std::sqrt(5.0)), z0 = std::cos(half_angle);
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - (1.0 - z0) * (i + 0.5) / n, rho = std::sqrt(1.0 - z * z), a = golden * i;
+    const Eigen::Vector3d d = rho * std::cos(a) * e1 + rho * std::sin(a) * e2 + z * u;
+    s.points.col(i) = c + r * d;
+    s.normals.col(i) = towards_viewpoint && d.dot(-s.points.col(i)) < 0.0 ? Eigen::Vector3d(-d) : d;
+  }
+  s.viewpoint = Eigen::Vector3d::Zero();
+  return s;
+}
+
+// A scan of one side saved with PCL's default VIEWPOINT (the origin, here
+// beside it, so that the scan's rays from there cross it twice) looks fused;
+// its outward normals share a direction (mean length (1 + cos 70 deg) / 2 =
+// 0.67), which a closed surface's never do: the sensor is put along them and
+// the cloud is a single view, completed as one. A whole sphere stays fused,
+// and a given viewpoint is never second-guessed.
+TEST(PrepareScene, AOneSidedScanSavedWithoutItsSensorIsASingleView) {
+  const Eigen::Vector3d c(0.05, -0.02, 0.6), side = Eigen::Vector3d::UnitX();
+  const Cloud cap = SphereCap(c, 0.04, side, 70 * kDeg, 1500, true);
+  pipeline::PrepareOptions po;
+  po.detect_plane = false;
+  pipeline::PrepareOptions off = po;
+  off.infer_viewpoint_min_normal_resultant = 1.0;
+  const pipeline::PreparedScene as_fused = pipeline::PrepareScene(cap, off);
+  ASSERT_TRUE(as_fused.fused);  // what the origin alone says
+  EXPECT_FALSE(as_fused.viewpoint_inferred);
+
+  const pipeline::PreparedScene view = pipeline::PrepareScene(cap, po);
+  EXPECT_TRUE(view.viewpoint_inferred);
+  EXPECT_TRUE(view.single_view);
+  EXPECT_FALSE(view.fused);
+  EXPECT_LT(view.occluded_fraction, 0.01);
+  Eigen::Vector3d centroid = cap.points.rowwise().mean();
+  const Eigen::Vector3d towards = (view.viewpoint_B - centroid).normalized();
+  EXPECT_GT(towards.dot(side), std::cos(2 * kDeg)) << view.viewpoint_B.transpose();
+  EXPECT_GT((view.viewpoint_B - centroid).norm(), po.inferred_viewpoint_distance_m);
+  EXPECT_EQ(view.cloud.viewpoint.value_or(Eigen::Vector3d::Zero()), view.viewpoint_B);
+  EXPECT_GT(OutwardShare(view.cloud, c, cap.size()), 0.99);
+  ASSERT_EQ(view.completions.size(), 1u);
+  EXPECT_EQ(view.completions[0].result.shape, perception::CompletionShape::kSphere)
+      << view.completions[0].result.reason;
+  EXPECT_GT(view.num_inferred, 0);
+
+  // A closed surface's normals cancel: the whole sphere stays fused.
+  const pipeline::PreparedScene whole = pipeline::PrepareScene(WholeSphere(c, 0.04, 3000, true), po);
+  EXPECT_TRUE(whole.fused);
+  EXPECT_FALSE(whole.viewpoint_inferred);
+  // A viewpoint given by the caller stands.
+  pipeline::PrepareOptions given = po;
+  given.viewpoint_B = Eigen::Vector3d::Zero();
+  const pipeline::PreparedScene kept = pipeline::PrepareScene(cap, given);
+  EXPECT_TRUE(kept.fused);
+  EXPECT_FALSE(kept.viewpoint_inferred);
+  EXPECT_EQ(kept.viewpoint_B, Eigen::Vector3d::Zero());
+
+  pipeline::PrepareOptions bad = po;
+  bad.infer_viewpoint_min_normal_resultant = 0.0;
+  EXPECT_THROW(pipeline::PrepareScene(cap, bad), std::invalid_argument);
+  bad = po;
+  bad.inferred_viewpoint_distance_m = -1.0;
+  EXPECT_THROW(pipeline::PrepareScene(cap, bad), std::invalid_argument);
+}
+
+// On a single view, file normals that mostly face away from the sensor
+// (inward by their file's convention) are turned towards it; a minority facing
+// away (a cloud merged from more than one view) is left as it is.
+TEST(PrepareScene, SingleViewFileNormalsFacingAwayAreTurnedTowardsTheSensor) {
+  const Eigen::Vector3d c(0.0, 0.0, 0.6), towards_sensor = -Eigen::Vector3d::UnitZ();
+  Cloud inward = SphereCap(c, 0.04, towards_sensor, 60 * kDeg, 1200, false);
+  inward.normals = -inward.normals;
+  pipeline::PrepareOptions po;
+  po.detect_plane = false;
+  po.completion.method = perception::CompletionMethod::kNone;
+  const pipeline::PreparedScene turned = pipeline::PrepareScene(inward, po);
+  ASSERT_TRUE(turned.single_view);
+  EXPECT_TRUE(turned.normals_reoriented);
+  EXPECT_EQ(OutwardShare(turned.cloud, c, inward.size()), 1.0);
+
+  Cloud mixed = SphereCap(c, 0.04, towards_sensor, 60 * kDeg, 1200, false);
+  for (Eigen::Index i = 0; i < mixed.size(); i += 5) mixed.normals.col(i) *= -1.0;  // 20% facing away
+  const pipeline::PreparedScene left = pipeline::PrepareScene(mixed, po);
+  ASSERT_TRUE(left.single_view);
+  EXPECT_FALSE(left.normals_reoriented);
+  EXPECT_EQ(left.cloud.normals, mixed.normals);
+}
+
 // Grasps that close across the can and hold on its true shape: the contact
 // line perpendicular to the can's axis (within 17 degrees) and a chord whose
 // true normals lie inside the mu = 0.5 cone, i.e. passing within

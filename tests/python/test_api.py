@@ -92,7 +92,7 @@ def test_prepare_scene_options_reach_the_library():
     assert len(done.cloud) == len(none.cloud) + done.num_inferred
     assert (~done.observed).sum() == done.num_inferred
     graspeval.prepare_scene(BOX_SCENE, snap_normals_to_primitives=False)   # accepted
-    with pytest.raises(ValueError, match="completion: must be one of none, primitive, symmetry, auto"):
+    with pytest.raises(ValueError, match="completion: must be one of none, primitive, symmetry, hull, auto"):
         graspeval.prepare_scene(BOX_SCENE, completion="guess")
     with pytest.raises(ValueError, match="viewpoint"):
         graspeval.prepare_scene(BOX_SCENE, viewpoint=np.mean(graspeval.read_cloud(BOX_SCENE).points, axis=0))
@@ -102,13 +102,19 @@ def test_prepare_scene_options_reach_the_library():
         graspeval.prepare_scene(BOX_SCENE, max_occluded_fraction=2.0)
 
 
-def test_a_merged_scan_seen_from_outside_is_fused():
+def test_a_scan_seen_from_outside_is_fused_unless_its_normals_show_one_side():
     bunny = realdata("clouds/objects/pcl_bun0.pcd")
-    s = graspeval.prepare_scene(bunny)
+    # From the origin (its VIEWPOINT, below it) the scan hides half of itself: fused.
+    s = graspeval.prepare_scene(bunny, viewpoint=[0.0, 0.0, 0.0])
     assert s.fused and not s.single_view and s.normals_reoriented and s.occluded_fraction > 0.4
-    assert s.num_inferred == 0
+    assert s.num_inferred == 0 and not s.viewpoint_inferred
+    # Without a viewpoint given, its normals' common direction names the sensor.
+    one_side = graspeval.prepare_scene(bunny)
+    assert one_side.single_view and not one_side.fused and one_side.viewpoint_inferred
+    assert one_side.completion["shapes"] == {"hull": 1} and one_side.num_inferred > 0
     as_view = graspeval.prepare_scene(bunny, max_occluded_fraction=1.0)
     assert as_view.single_view and not as_view.fused and not as_view.normals_reoriented
+    assert not as_view.viewpoint_inferred
     # An organized frame is a single view without the test.
     frame = graspeval.prepare_scene(realdata("clouds/scenes/pcl_table_scene_mug_stereo_textured.pcd"),
                                     completion="none")
@@ -120,7 +126,9 @@ def test_a_merged_scan_seen_from_outside_is_fused():
 def test_a_plane_through_a_curved_object_is_no_table():
     bunny = realdata("clouds/objects/pcl_bun0.pcd")
     assert graspeval.prepare_scene(bunny).support_plane is None
-    assert graspeval.prepare_scene(bunny, plane_min_normal_agreement=0.0).support_plane is not None
+    krylon = realdata("clouds/objects/gpd_krylon.pcd")
+    assert graspeval.prepare_scene(krylon).support_plane is None
+    assert graspeval.prepare_scene(krylon, plane_min_normal_agreement=0.0).support_plane is not None
     assert graspeval.prepare_scene(BOX_SCENE).support_plane is not None
     with pytest.raises(ValueError, match="plane_min_normal_agreement"):
         graspeval.prepare_scene(BOX_SCENE, plane_min_normal_agreement=1.5)

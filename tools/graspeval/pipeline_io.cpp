@@ -34,6 +34,12 @@ namespace {
 // How the preparation took the input, for --verbose.
 std::string ViewKind(const pipeline::PreparedScene& p) {
   if (p.from_mesh) return "mesh";
+  if (p.single_view && p.viewpoint_inferred) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "single view (sensor inferred from the normals at %.3f,%.3f,%.3f)",
+                  p.viewpoint_B.x(), p.viewpoint_B.y(), p.viewpoint_B.z());
+    return buf;
+  }
   if (p.single_view) return "single view";
   if (!p.fused) return "fused cloud (viewpoint inside its bounds)";
   char buf[160];
@@ -161,7 +167,7 @@ std::vector<Eigen::Matrix4d> ReadGraspPoses(const std::string& path) {
   if (!doc.contains("grasps")) throw InputError(Where(path, 0, "grasps") + ": missing");
   const nlohmann::json& grasps = doc["grasps"];
   if (!grasps.is_array()) throw InputError(Where(path, 0, "grasps") + ": expected an array");
-  static const char* kKeys[] = {"rank", "score", "status", "pose", "width_m", "contacts", "metrics", "object", "inferred_contacts", "finger"};
+  static const char* kKeys[] = {"rank", "score", "status", "pose", "width_m", "contacts", "metrics", "object", "inferred_contacts", "finger", "reason"};
   std::vector<Eigen::Matrix4d> poses;
   for (size_t i = 0; i < grasps.size(); ++i) {
     const std::string field = "grasps[" + std::to_string(i) + "]";
@@ -328,9 +334,10 @@ void AddPipelineFlags(CLI::App* sub, PipelineFlags* f, bool with_batch_hint) {
       ->capture_default_str();
   sub->add_option("--complete", f->complete,
                   "Shape completion of each object on single views: the hidden side from a fitted cylinder, box or "
-                  "sphere (primitive), a mirror checked against what the sensor saw (symmetry), the primitive when one "
-                  "fits else the mirror (auto), or none. Completed surface is a contact surface and an obstacle")
-      ->check(CLI::IsMember({"none", "primitive", "symmetry", "auto"}))
+                  "sphere (primitive), a mirror checked against what the sensor saw (symmetry), the hidden side of "
+                  "the points' convex hull (hull), the primitive when one fits else the mirror, or the hull where no "
+                  "support plane is found (auto), or none. Completed surface is a contact surface and an obstacle")
+      ->check(CLI::IsMember({"none", "primitive", "symmetry", "hull", "auto"}))
       ->capture_default_str();
   sub->add_option("--inferred", f->inferred,
                   "Grasps with a contact on completed (unseen) surface: rank them as any other (ok); make them hold "
@@ -472,10 +479,12 @@ pipeline::PrepareOptions PrepareOptionsFromFlags(const PipelineFlags& f) {
     o.completion.method = perception::CompletionMethod::kPrimitive;
   else if (f.complete == "symmetry")
     o.completion.method = perception::CompletionMethod::kSymmetry;
+  else if (f.complete == "hull")
+    o.completion.method = perception::CompletionMethod::kHull;
   else if (f.complete == "auto")
     o.completion.method = perception::CompletionMethod::kAuto;
   else
-    throw InputError("--complete: must be none, primitive, symmetry or auto, not '" + f.complete + "'");
+    throw InputError("--complete: must be none, primitive, symmetry, hull or auto, not '" + f.complete + "'");
   if (f.threads < 1 || f.threads > 256) throw InputError("--threads: must be in [1, 256]");
   // --threads bounds every stage: clusters completed at once, and the normal
   // and silhouette passes (whose own default is every core).

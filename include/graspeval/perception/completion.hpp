@@ -34,7 +34,8 @@ enum class CompletionMethod {
   kNone,       ///< no completion (the result is kNone, reason "completion disabled")
   kPrimitive,  ///< the best of cylinder, box and sphere that passes the acceptance tests
   kSymmetry,   ///< mirror about the best visibility-consistent plane
-  kAuto,       ///< kPrimitive when one fits, else kSymmetry, else nothing
+  kAuto,       ///< kPrimitive when one fits, else kSymmetry (with a support plane) or kHull (without)
+  kHull,       ///< the hidden side of the observed points' convex hull
 };
 
 enum class CompletionShape {
@@ -43,11 +44,12 @@ enum class CompletionShape {
   kBox,       ///< center_m, rotation, extent_m
   kSphere,    ///< center_m, radius_m
   kMirror,    ///< mirror_normal, mirror_offset_m
+  kHull,      ///< the convex hull of the observed points, its hidden facets sampled
 };
 
-/// "none", "cylinder", "box", "sphere", "mirror".
+/// "none", "cylinder", "box", "sphere", "mirror", "hull".
 const char* ToString(CompletionShape shape);
-/// "none", "primitive", "symmetry", "auto".
+/// "none", "primitive", "symmetry", "auto", "hull".
 const char* ToString(CompletionMethod method);
 
 /// The surface the object stands on, in {B}: {p : normal . p = offset_m}, with
@@ -158,6 +160,15 @@ struct CompletionOptions {
   /// points (>= 50); the chosen one is checked again on all points.
   int max_score_points = 1000;
 
+  // --- hull ----------------------------------------------------------------
+  /// The convex hull of the observed points closes a cluster that no primitive
+  /// explains and that has no support plane to stand a mirror on (a segmented
+  /// object, a one-sided scan): the smallest convex object the view allows.
+  /// Accepted when at least this share of the usable points lies within
+  /// inlier_distance_m of the hull's surface (a roughly convex object; the
+  /// shared bunny scan: 0.52; points scattered through a ball: 0.17), in (0, 1].
+  double min_hull_inlier_fraction = 0.4;
+
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;
 };
@@ -230,9 +241,19 @@ struct CompletionResult {
 /// deepest consistent one within the observed depth range: a rough guess,
 /// about the depth of the silhouette rim.
 ///
+/// Hull: the convex hull of the usable points (PCL's ConvexHull, qhull). Its
+/// facets are sampled at one point per point_spacing_m squared, and a sample is
+/// kept where the sensor could not have seen it: behind the observed surface in
+/// its range-image bin (never in seen free space or beyond the silhouette),
+/// and, when it faces the sensor, with no observed point within
+/// occlusion_gap_m. Normals are the facets' outward normals. The true object
+/// contains this hull when it is convex, so the completion is the least the
+/// view implies; concavities on the hidden side are bridged.
+///
 /// Refusals (shape kNone with a reason): method kNone; fewer than min_points
 /// usable points; a thin sheet (sheet_fraction); no primitive or mirror plane
-/// passing its acceptance tests.
+/// passing its acceptance tests; a hull explaining too few points
+/// (min_hull_inlier_fraction) or with no hidden facet.
 ///
 /// Cost: O(max_fit_points) per RANSAC hypothesis and O(max_score_points) per
 /// candidate mirror plane, plus a few O(N) passes; measured 6-8 ms CPU with

@@ -28,7 +28,11 @@
 // as a scan merged from all sides): outward normals, no silhouette step, no
 // completion, and approaches from all round. File normals of a fused cloud
 // that all face the viewpoint (oriented towards it, PCL's default) would point
-// into the object on its far side: they are oriented outward again.
+// into the object on its far side: they are oriented outward again. A fused
+// cloud whose outward normals share one direction is a one-sided scan saved
+// without its sensor position: the viewpoint is inferred along their mean
+// (infer_viewpoint_min_normal_resultant). On a single view whose file normals
+// mostly face away from the sensor, each is turned towards it.
 // Frames: {B}, SI units; normals point out of the object.
 #pragma once
 
@@ -70,6 +74,21 @@ struct PrepareOptions {
   /// as seen from the viewpoint (perception::OccludedFraction; single views
   /// hide under 1%, whole objects about half), in [0, 1].
   double max_occluded_fraction = 0.25;
+  /// A fused cloud with normals (from the file or estimated outward) whose
+  /// unit normals' mean has at least this length is an open surface, a scan
+  /// of one side: over a closed surface outward normals cancel (the integral
+  /// of n dA over it is zero), while one view's normals share the direction
+  /// towards the sensor (the shared bunny scan: 0.71). With no viewpoint given
+  /// here, the sensor is then placed inferred_viewpoint_distance_m beyond
+  /// the points along that mean, and the cloud is a single view when its
+  /// points do not hide one another from there (max_occluded_fraction;
+  /// viewpoint_inferred). A scan saved with PCL's default VIEWPOINT (the
+  /// origin, often inside or under the object) is then read as what it is.
+  /// In (0, 1]; 1 turns the inference off in practice.
+  double infer_viewpoint_min_normal_resultant = 0.5;
+  /// Distance of an inferred viewpoint beyond the points' bounding box along
+  /// the mean normal, metres (> 0).
+  double inferred_viewpoint_distance_m = 1.0;
   /// Look for a support plane (never on meshes).
   bool detect_plane = true;
   double plane_ransac_distance_m = 0.01;  ///< RANSAC inlier distance, metres (> 0)
@@ -162,8 +181,13 @@ struct PreparedScene {
   /// outside its bounding box; NaN when not measured.
   double occluded_fraction = std::numeric_limits<double>::quiet_NaN();
   /// The input's normals all faced the viewpoint on a fused cloud and were
-  /// oriented outward (perception::OrientNormals, kOutward).
+  /// oriented outward (perception::OrientNormals, kOutward), or, on a single
+  /// view with a given or recorded viewpoint, most faced away from it and
+  /// each was turned towards it (what the sensor saw faces the sensor).
   bool normals_reoriented = false;
+  /// viewpoint_B was inferred from the normals of a fused-looking open
+  /// surface (PrepareOptions::infer_viewpoint_min_normal_resultant).
+  bool viewpoint_inferred = false;
   bool from_mesh = false;
   bool normals_estimated = false;  ///< the input had no normals
   long num_points = 0;             ///< finite points

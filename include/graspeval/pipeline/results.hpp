@@ -108,6 +108,11 @@ struct GraspResult {
   /// with the unusable normal), -1 otherwise and always for parallel jaws
   /// (collision::GraspGeometry::finger). JSON key "finger", written only when >= 0.
   int finger = -1;
+  /// Why a rejected candidate was rejected, in words: the colliding part and
+  /// obstacle, the finger that found no surface, the contact whose normal is
+  /// unusable, or the wrench the contacts cannot resist. Empty for a grasp that
+  /// holds. JSON key "reason", written only when non-empty.
+  std::string reason;
   GraspMetrics metrics;
   /// The object cluster the grasp touches (the cluster of the object point
   /// nearest its first contact; see Evaluator), -1 when none is near.
