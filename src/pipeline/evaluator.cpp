@@ -557,12 +557,17 @@ RankResult Evaluator::Rank(const RankOptions& options, const ProgressCallback& p
     }
   }
   UseSupportPlane(scene_, &sampling);
+  SamplingStats stats;
   const std::vector<Candidate> candidates = sampler_->Matches(sampling)
-                                                ? sampler_->Sample(sampling, options.seed)
+                                                ? sampler_->Sample(sampling, options.seed, &stats)
                                                 : AntipodalSampler(points_, normals_, sampling, &cluster_of_input_,
                                                                    kMinSampledObjectPoints)
-                                                      .Sample(sampling, options.seed);
-  return RankCandidates(candidates, Seconds(t0, Clock::now()), options, progress);
+                                                      .Sample(sampling, options.seed, &stats);
+  RankResult out = RankCandidates(candidates, Seconds(t0, Clock::now()), options, progress);
+  out.summary.pair_searches = stats.pair_searches;
+  out.summary.line_walks = stats.line_walks;
+  out.summary.pairs_found = stats.pairs_found;
+  return out;
 }
 
 RankResult Evaluator::RankHand(const RankOptions& options, const ProgressCallback& progress) const {

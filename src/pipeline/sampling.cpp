@@ -210,6 +210,11 @@ void RequireIndexFields(const SamplingOptions& o) {
           "up_B must be a unit vector");
 }
 
+// Pair searches per group in the first phase of a grouped sampling.
+constexpr long kPilotSearchesPerGroup = 16;
+// Pair searches per phase after the pilot, at most, in a grouped sampling.
+constexpr long kMaxPhaseSearches = 256;
+
 bool Excludes(const SamplingOptions& o) {
   return o.up_B && o.exclude_below_m > -std::numeric_limits<double>::infinity();
 }
@@ -349,13 +354,14 @@ int AntipodalSampler::num_indexed() const { return static_cast<int>(index_->posi
 
 int AntipodalSampler::num_groups() const { return static_cast<int>(index_->group_members.size()); }
 
-std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options,
-                                                std::uint64_t seed) const {
+std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, std::uint64_t seed,
+                                                SamplingStats* stats) const {
   options.Validate();
   if (!Matches(options))
     throw std::invalid_argument(
         "AntipodalSampler::Sample: the options' index fields (line_radius_m, up_B, "
         "plane_offset_m, exclude_below_m) differ from the sampler's");
+  if (stats) *stats = SamplingStats{};
   std::vector<Candidate> out;
   const Index& x = *index_;
   const size_t m = x.position.size();
@@ -390,21 +396,33 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options,
   // weights, fixed during a phase), then every attempt draws p within it.
   const auto& groups = x.group_members;
   std::vector<double> cumulative(groups.size(), 0.0);
-  auto find_pair = [&](long k, int* group) -> std::pair<int, int> {
+  // With groups the first phase is a pilot of kPilotSearchesPerGroup searches
+  // per group, in turn: a group without pairs (a wall, a box seen face-on)
+  // spends every attempt of each search, so its weight has to drop before the
+  // bulk of the searches. Later phases are at most kMaxPhaseSearches long, so
+  // that the weights follow the yields.
+  // (No pilot when it would take more than half the searches allowed: the
+  // groups are then drawn by weight from the start.)
+  const long pilot_searches = kPilotSearchesPerGroup * static_cast<long>(groups.size());
+  const long pilot = groups.size() > 1 && 2 * pilot_searches <= max_pairs ? pilot_searches : 0;
+  auto find_pair = [&](long k, int* group, int* walks) -> std::pair<int, int> {
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     std::mt19937_64 rng(DeriveSeed(seed, static_cast<std::uint64_t>(k)));
     std::uniform_int_distribution<size_t> pick(0, m - 1);
     const std::vector<int>* members = nullptr;
     if (!groups.empty()) {
       const double u = unit(rng) * cumulative.back();
+      // The pilot phase takes the groups in turn.
       const size_t g =
-          std::min(groups.size() - 1,
-                   static_cast<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), u) -
-                                       cumulative.begin()));
+          k < pilot ? static_cast<size_t>(k) % groups.size()
+                    : std::min(groups.size() - 1,
+                               static_cast<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), u) -
+                                                   cumulative.begin()));
       *group = static_cast<int>(g);
       members = &groups[g];
     }
     for (int attempt = 0; attempt < options.max_attempts_per_sample; ++attempt) {
+      ++*walks;
       const size_t ip =
           members
               ? static_cast<size_t>(
@@ -521,18 +539,24 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options,
 
   const int threads = std::max(1, options.num_threads);
   std::vector<std::pair<int, int>> pairs;
-  std::vector<int> pair_group;
+  std::vector<int> pair_group, pair_walks;
   // Group weights: the share of a group's pair searches that found a pair,
   // with a prior of one half (Laplace-like), from the phases done so far. Every
-  // group starts equal; a group without antipodal pairs (a wall, the floor
-  // seen edge-on) soon gets few draws, one with many keeps its share.
+  // group starts equal; a group with many antipodal pairs keeps its share. A
+  // group whose first kPilotSearchesPerGroup searches all failed (a wall, the
+  // floor seen edge-on, a box seen face-on: each search spent all its
+  // attempts) gets no more: a group finding a pair in 2 of 10 searches fails
+  // 16 in a row with probability 0.8^16 = 3%. When every group is spent so,
+  // the sampling stops.
   std::vector<long> tries(groups.size(), 0), found(groups.size(), 0);
   auto reweigh = [&]() {
     double total = 0.0;
     for (size_t g = 0; g < groups.size(); ++g) {
-      total += (static_cast<double>(found[g]) + 0.5) / (static_cast<double>(tries[g]) + 1.0);
+      if (!(found[g] == 0 && tries[g] >= kPilotSearchesPerGroup))
+        total += (static_cast<double>(found[g]) + 0.5) / (static_cast<double>(tries[g]) + 1.0);
       cumulative[g] = total;
     }
+    return total > 0.0;
   };
   reweigh();
   // Phases of pairs [k0, k1): the first sized for the pairs needed, the next
@@ -542,25 +566,34 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options,
     const long remaining = options.num_samples - static_cast<long>(out.size());
     const double per_pair =
         k0 == 0 || out.empty() ? angles * 0.5 : static_cast<double>(out.size()) / k0;
-    const long want = static_cast<long>(std::ceil(1.1 * remaining / std::max(per_pair, 0.05))) + 8;
+    long want = static_cast<long>(std::ceil(1.1 * remaining / std::max(per_pair, 0.05))) + 8;
+    if (pilot > 0) want = k0 == 0 ? pilot : std::min(want, kMaxPhaseSearches);
     const long k1 = std::min(max_pairs, k0 + std::max(want, 16L));
     pairs.assign(static_cast<size_t>(k1 - k0), {-1, -1});
     pair_group.assign(static_cast<size_t>(k1 - k0), -1);
+    pair_walks.assign(static_cast<size_t>(k1 - k0), 0);
     auto work = [&](int t) {
       for (long k = k0 + t; k < k1; k += threads)
-        pairs[static_cast<size_t>(k - k0)] = find_pair(k, &pair_group[static_cast<size_t>(k - k0)]);
+        pairs[static_cast<size_t>(k - k0)] =
+            find_pair(k, &pair_group[static_cast<size_t>(k - k0)], &pair_walks[static_cast<size_t>(k - k0)]);
     };
     std::vector<std::thread> pool;
     for (int t = 1; t < threads && t < k1 - k0; ++t) pool.emplace_back(work, t);
     work(0);
     for (auto& th : pool) th.join();
     for (long k = k0; k < k1; ++k) {
+      const bool got = pairs[static_cast<size_t>(k - k0)].second >= 0;
+      if (stats) {
+        ++stats->pair_searches;
+        stats->line_walks += pair_walks[static_cast<size_t>(k - k0)];
+        stats->pairs_found += got;
+      }
       const int g = pair_group[static_cast<size_t>(k - k0)];
       if (g < 0) continue;
       ++tries[static_cast<size_t>(g)];
       found[static_cast<size_t>(g)] += pairs[static_cast<size_t>(k - k0)].second >= 0;
     }
-    reweigh();
+    const bool any_left = groups.empty() || reweigh();
     for (long k = k0; k < k1 && static_cast<int>(out.size()) < options.num_samples; ++k) {
       const auto [a, b] = pairs[static_cast<size_t>(k - k0)];
       if (b < 0) continue;
@@ -569,6 +602,11 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options,
                        options, &out);
     }
     k0 = k1;
+    if (!any_left) break;
+  }
+  if (stats) {
+    stats->group_searches = tries;
+    stats->group_pairs = found;
   }
   return out;
 }

@@ -65,6 +65,14 @@ TEST(CliRank, OutputHasTheDocumentedKeys) {
     if (s["status_counts"].contains(key)) evaluated += s["status_counts"][key].get<int>();
   EXPECT_EQ(s["scored"].get<int>(), evaluated);
   EXPECT_EQ(s["holding"].get<int>(), s["status_counts"].value("ok", 0));
+  // What the sampler spent: each pair search walks at least one line, and the
+  // candidates come from the pairs found (5 approaches about each, 8 all round).
+  const auto& sm = s["sampling"];
+  ASSERT_TRUE(sm.contains("pair_searches") && sm.contains("line_walks") && sm.contains("pairs_found")) << sm.dump();
+  EXPECT_GT(sm["pairs_found"].get<long>(), 0);
+  EXPECT_GE(sm["pair_searches"].get<long>(), sm["pairs_found"].get<long>());
+  EXPECT_GE(sm["line_walks"].get<long>(), sm["pair_searches"].get<long>());
+  EXPECT_GE(8 * sm["pairs_found"].get<long>(), s["candidates"].get<long>());
 }
 
 TEST(CliRank, KeepRejectedListsStatusesWithoutRank) {

@@ -388,6 +388,33 @@ TEST(Sampling, GroupsShareTheCandidatesByTheirSuccess) {
     EXPECT_EQ(shared2[k].point_a, shared[k].point_a);
     EXPECT_EQ(shared2[k].point_b, shared[k].point_b);
   }
+
+  // What it spent: a pilot of 16 searches per group, in turn; each plate's 16
+  // fail, spending every attempt, and it gets no more; the spheres take the
+  // rest and find a pair in nearly every search.
+  SamplingStats st;
+  ASSERT_EQ(grouped.Sample(o, 3, &st).size(), shared.size());
+  ASSERT_EQ(st.group_searches.size(), 10u);
+  ASSERT_EQ(st.group_pairs.size(), 10u);
+  long plate_searches = 0;
+  for (size_t g = 2; g < 10; ++g) {
+    EXPECT_EQ(st.group_searches[g], 16) << "plate " << g;
+    EXPECT_EQ(st.group_pairs[g], 0) << "plate " << g;
+    plate_searches += st.group_searches[g];
+  }
+  EXPECT_GE(st.group_pairs[0], 16);
+  EXPECT_GE(st.group_pairs[1], 16);
+  EXPECT_EQ(st.pairs_found, st.group_pairs[0] + st.group_pairs[1]);
+  EXPECT_EQ(st.pair_searches, plate_searches + st.group_searches[0] + st.group_searches[1]);
+  const long sphere_walks = st.line_walks - plate_searches * o.max_attempts_per_sample;
+  EXPECT_LT(sphere_walks, 4 * (st.group_searches[0] + st.group_searches[1])) << st.line_walks;
+  // Plates alone: the pilot finds nothing, and the sampling stops there.
+  std::vector<int> plates_only = group;
+  for (int& g : plates_only) g = g >= 2 ? g : -1;
+  const AntipodalSampler plates(P, N, o, &plates_only, 50);
+  EXPECT_TRUE(plates.Sample(o, 3, &st).empty());
+  EXPECT_EQ(st.pair_searches, 8 * 16);
+  EXPECT_EQ(st.line_walks, 8 * 16 * o.max_attempts_per_sample);
 }
 
 TEST(Sampling, GroupLabelsMustMatchThePoints) {

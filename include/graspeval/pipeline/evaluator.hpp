@@ -200,6 +200,9 @@ struct RankSummary {
   int num_threads = 1;
   double normals_s = 0.0;      ///< left 0 by the Evaluator: the caller's normal estimation
   double sampling_s = 0.0;     ///< wall time of candidate sampling
+  /// Rank() with a parallel jaw: what the antipodal sampler spent
+  /// (SamplingStats: pair searches, line walks, pairs found); 0 otherwise.
+  long pair_searches = 0, line_walks = 0, pairs_found = 0;
   double collision_s = 0.0;    ///< thread time in collision checks and contact search (summed over threads)
   double solve_s = 0.0;        ///< thread time in the mechanics (SOCPs), summed over threads
   double evaluate_wall_s = 0.0;///< wall time of the parallel evaluation

@@ -88,6 +88,18 @@ struct Candidate {
   int point_b = -1;            ///< index of q (the opposite point)
 };
 
+/// What one AntipodalSampler::Sample() call spent: pair searches (each draws
+/// up to max_attempts_per_sample points p and walks a line from each), line
+/// walks over all searches, and the searches that found a pair. Per group
+/// (in the sampler's group order; empty without groups): its searches and the
+/// pairs they found.
+struct SamplingStats {
+  long pair_searches = 0;
+  long line_walks = 0;
+  long pairs_found = 0;
+  std::vector<long> group_searches, group_pairs;
+};
+
 /// The sampler with its point index built once (the Evaluator keeps one): the
 /// points with finite coordinates and normals, minus the support-plane band,
 /// stored in grid-cell order on a grid of cell 2 line_radius_m. Immutable;
@@ -109,8 +121,13 @@ class AntipodalSampler {
   /// candidates as a large one. The groups start with equal weights; after
   /// each batch of pair searches a group's weight becomes the share of its
   /// searches that found a pair (with a prior of one half), so groups without
-  /// antipodal pairs (a wall, a floor fragment) stop taking the draws. Points
-  /// labelled -1 are never p but may be the partner q.
+  /// antipodal pairs (a wall, a floor fragment) stop taking the draws. The
+  /// first batch is a pilot of 16 searches per group, in turn (when that is at
+  /// most half the searches allowed); a group whose 16 first searches all
+  /// failed gets none after them, since each of its searches spends every
+  /// attempt (on the Kinect floor scene 7 of 14 groups: the sampling took 40
+  /// ms of a frame before, 17 ms after). Points labelled -1 are never p but
+  /// may be the partner q.
   AntipodalSampler(PointsView points, NormalsView normals, const SamplingOptions& index_options,
                    const std::vector<int>* groups = nullptr, int min_group_points = 50);
 
@@ -122,7 +139,9 @@ class AntipodalSampler {
   /// given at construction. Throws std::invalid_argument when the options are
   /// invalid or !Matches(options). A viewpoint_B other than the index's costs
   /// one O(N) pass for its facing angle.
-  std::vector<Candidate> Sample(const SamplingOptions& options, std::uint64_t seed) const;
+  /// `stats`, when given, receives what the call spent (SamplingStats).
+  std::vector<Candidate> Sample(const SamplingOptions& options, std::uint64_t seed,
+                                SamplingStats* stats = nullptr) const;
 
   /// Points the sampler may draw from (finite point and normal, off the plane band).
   int num_indexed() const;
