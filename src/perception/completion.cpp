@@ -1,11 +1,13 @@
 // Shape completion of one single-view cluster: primitives fitted with PCL's
 // sample consensus models, a mirror plane scored against a virtual range
-// image of the observed points, or the hidden side of their convex hull.
+// image of the observed points, or the hidden side of their convex hull
+// (Qhull).
 #include "graspeval/perception/completion.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -25,10 +27,13 @@
 #include <pcl/sample_consensus/sac_model_cylinder.h>
 #include <pcl/sample_consensus/sac_model_plane.h>
 #include <pcl/sample_consensus/sac_model_sphere.h>
-#include <pcl/surface/convex_hull.h>
 
 #include "range_image.hpp"
 #include "util/usable_point.hpp"
+
+extern "C" {
+#include <libqhull_r/qhull_ra.h>
+}
 
 namespace graspeval::perception {
 
@@ -1245,44 +1250,45 @@ Fit CompleteBySymmetry(const Cluster& c, const CompletionOptions& o) {
 // ---------------------------------------------------------------------------
 // Convex hull.
 
-Fit CompleteByHull(const Cluster& c, const CompletionOptions& o) {
-  // Relative to the centroid, for single-precision headroom.
-  PclCloud::Ptr cloud(new PclCloud);
-  cloud->resize(std::size_t(c.size()));
-  for (int i = 0; i < c.size(); ++i)
-    (*cloud)[std::size_t(i)].getVector3fMap() = (c.p.col(i) - c.centroid).cast<float>();
-  PclCloud vertices;
-  std::vector<pcl::Vertices> polygons;
-  {
-    pcl::ConvexHull<pcl::PointXYZ> hull;
-    hull.setInputCloud(cloud);
-    hull.setDimension(3);
-    hull.reconstruct(vertices, polygons);
-  }
-  // Triangles (a fan per polygon) with outward unit normals: the centroid,
-  // the origin here, lies inside the hull.
-  struct Facet {
-    Vec3 a, b, c, n;
-    double height, area;
-  };
+// The convex hull's facets, triangulated, with outward unit normals and their
+// planes' distances from the origin of the points (Qhull's reentrant library;
+// "Qt" triangulates). Empty when Qhull fails (flat or too few points).
+struct Facet {
+  Vec3 a, b, c, n;
+  double height, area;
+};
+
+std::vector<Facet> HullFacets(const Eigen::Matrix3Xd& x) {
+  std::vector<coordT> coords(x.data(), x.data() + x.size());  // point after point
   std::vector<Facet> facets;
-  for (const pcl::Vertices& poly : polygons) {
-    if (poly.vertices.size() < 3) continue;
-    auto at = [&](std::size_t k) { return Vec3(vertices[poly.vertices[k]].getVector3fMap().cast<double>()); };
-    for (std::size_t k = 1; k + 1 < poly.vertices.size(); ++k) {
-      Facet f{at(0), at(k), at(k + 1), Vec3::Zero(), 0, 0};
-      const Vec3 cross = (f.b - f.a).cross(f.c - f.a);
-      f.area = 0.5 * cross.norm();
-      if (!(f.area > 1e-12)) continue;
-      f.n = cross.normalized();
-      f.height = f.n.dot(f.a);
-      if (f.height < 0) {
-        f.n = -f.n;
-        f.height = -f.height;
-      }
-      facets.push_back(f);
+  FILE* err = std::fopen("/dev/null", "w");  // the library never prints
+  qhT qh_storage;
+  qhT* qh = &qh_storage;
+  qh_zero(qh, err);
+  char flags[] = "qhull Qt";
+  if (qh_new_qhull(qh, 3, int(x.cols()), coords.data(), False, flags, nullptr, err) == 0) {
+    facetT* facet;
+    FORALLfacets {
+      if (facet->upperdelaunay || qh_setsize(qh, facet->vertices) != 3) continue;
+      Vec3 v[3];
+      int k = 0;
+      vertexT *vertex, **vertexp;
+      FOREACHvertex_(facet->vertices) v[k++] = Vec3(vertex->point[0], vertex->point[1], vertex->point[2]);
+      Facet f{v[0], v[1], v[2], Vec3(facet->normal[0], facet->normal[1], facet->normal[2]), -facet->offset, 0};
+      f.area = 0.5 * (f.b - f.a).cross(f.c - f.a).norm();
+      if (f.area > 1e-12) facets.push_back(f);
     }
   }
+  qh_freeqhull(qh, !qh_ALL);
+  int curlong = 0, totlong = 0;
+  qh_memfreeshort(qh, &curlong, &totlong);
+  if (err) std::fclose(err);
+  return facets;
+}
+
+Fit CompleteByHull(const Cluster& c, const CompletionOptions& o) {
+  // Relative to the centroid, which lies inside the hull.
+  const std::vector<Facet> facets = HullFacets(c.p.colwise() - c.centroid);
   if (facets.size() < 4) return Fail("hull: no three-dimensional convex hull (" + std::to_string(facets.size()) + " facets)");
   // Each point's depth inside the hull: its distance to the nearest facet plane.
   int inliers = 0;

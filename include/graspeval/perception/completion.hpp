@@ -241,7 +241,7 @@ struct CompletionResult {
 /// deepest consistent one within the observed depth range: a rough guess,
 /// about the depth of the silhouette rim.
 ///
-/// Hull: the convex hull of the usable points (PCL's ConvexHull, qhull). Its
+/// Hull: the convex hull of the usable points (Qhull, triangulated; PCL's ConvexHull wraps the same library but links VTK). Its
 /// facets are sampled at one point per point_spacing_m squared, and a sample is
 /// kept where the sensor could not have seen it: behind the observed surface in
 /// its range-image bin (never in seen free space or beyond the silhouette),
