@@ -270,11 +270,15 @@ void BM_WholeFrame(benchmark::State& state) {
   const std::string dir = std::string(GRASPEVAL_REALDATA_DIR) + "/depth/pcl_kinect_frame/frame_20121214T142255.814212_depth";
   const std::string path = hd ? Frame720() : dir + ".png";
   pipeline::PrepareOptions po;
+  // Two threads in every stage, as `rank --threads 2` sets them.
+  po.num_threads = 2;
+  po.normals.num_threads = 2;
+  po.silhouette.num_threads = 2;
   if (state.range(1) == 1) {
     po.normals.method = perception::NormalMethod::kKnn;
     po.normals.k = 30;
   }
-  double read_s = 0, normals_s = 0, plane_s = 0, scene_s = 0, setup_s = 0, rank_s = 0;
+  double read_s = 0, normals_s = 0, plane_s = 0, completion_s = 0, scene_s = 0, setup_s = 0, rank_s = 0;
   long candidates = 0, collision_free = 0, holding = 0, objects_holding = 0;
   using Clock = std::chrono::steady_clock;
   auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
@@ -285,6 +289,7 @@ void BM_WholeFrame(benchmark::State& state) {
     const pipeline::PreparedScene scene = pipeline::PrepareScene(std::move(cloud), po);
     normals_s += scene.timings.normals_s;
     plane_s += scene.timings.plane_s;
+    completion_s += scene.timings.completion_s;
     scene_s += scene.timings.scene_s;
     t = Clock::now();
     pipeline::EvaluatorOptions eo;
@@ -307,6 +312,7 @@ void BM_WholeFrame(benchmark::State& state) {
   state.counters["read_ms"] = 1e3 * read_s / n;
   state.counters["normals_ms"] = 1e3 * normals_s / n;
   state.counters["plane_ms"] = 1e3 * plane_s / n;
+  state.counters["completion_ms"] = 1e3 * completion_s / n;
   state.counters["scene_ms"] = 1e3 * scene_s / n;
   state.counters["setup_ms"] = 1e3 * setup_s / n;
   state.counters["rank_ms"] = 1e3 * rank_s / n;

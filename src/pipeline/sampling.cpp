@@ -1,5 +1,6 @@
 #include "graspeval/pipeline/sampling.hpp"
 
+#include "util/radix_sort.hpp"
 #include "util/usable_point.hpp"
 
 #include <Eigen/Geometry>
@@ -210,8 +211,10 @@ void RequireIndexFields(const SamplingOptions& o) {
           "up_B must be a unit vector");
 }
 
-// Pair searches per group in the first phase of a grouped sampling.
+// Pair searches per group in the first phase of a grouped sampling, at most
+// and at least.
 constexpr long kPilotSearchesPerGroup = 16;
+constexpr long kMinPilotSearchesPerGroup = 4;
 // Pair searches per phase after the pilot, at most, in a grouped sampling.
 constexpr long kMaxPhaseSearches = 256;
 
@@ -279,21 +282,23 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals,
       index->inv_cell *= 0.5;
     }
   }
-  std::vector<std::pair<std::uint64_t, int>> keyed;
-  keyed.reserve(usable.size());
-  for (const int i : usable) keyed.emplace_back(index->CellKey(points.col(i)), i);
-  std::sort(keyed.begin(), keyed.end());
-  const size_t m = keyed.size();
+  // Cell order, points of a cell in input order (a stable radix sort of the
+  // keys, which lie in [0, box_cells)).
+  std::vector<std::uint64_t> keys;
+  keys.reserve(usable.size());
+  for (const int i : usable) keys.push_back(index->CellKey(points.col(i)));
+  internal::RadixSort(&keys, &usable, box_cells);
+  const size_t m = keys.size();
   index->position.resize(m);
   index->normal.resize(m);
   index->original.resize(m);
   size_t cells = 0;
   for (size_t k = 0; k < m; ++k) {
-    const int i = keyed[k].second;
+    const int i = usable[k];
     index->position[k] = points.col(i);
     index->normal[k] = Eigen::Vector3d(normals.col(i)).normalized();
     index->original[k] = i;
-    cells += (k == 0 || keyed[k].first != keyed[k - 1].first);
+    cells += (k == 0 || keys[k] != keys[k - 1]);
   }
   index->max_facing_angle_rad = FacingBound(index->position, index->normal, index->viewpoint_B);
   if (groups) {
@@ -325,12 +330,12 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals,
   }
   for (size_t k = 0; k < m;) {
     size_t e = k + 1;
-    while (e < m && keyed[e].first == keyed[k].first) ++e;
-    const std::uint64_t hash = Index::Hash(keyed[k].first);
+    while (e < m && keys[e] == keys[k]) ++e;
+    const std::uint64_t hash = Index::Hash(keys[k]);
     std::uint64_t h = hash & index->mask;
     while (index->slots[h].key != Index::kEmpty) h = (h + 1) & index->mask;
-    index->slots[h] = {keyed[k].first, static_cast<int>(k), static_cast<int>(e)};
-    const std::uint64_t bit = index->FilterBit(keyed[k].first, hash);
+    index->slots[h] = {keys[k], static_cast<int>(k), static_cast<int>(e)};
+    const std::uint64_t bit = index->FilterBit(keys[k], hash);
     index->filter[bit >> 6] |= std::uint64_t{1} << (bit & 63);
     k = e;
   }
@@ -401,10 +406,19 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
   // spends every attempt of each search, so its weight has to drop before the
   // bulk of the searches. Later phases are at most kMaxPhaseSearches long, so
   // that the weights follow the yields.
-  // (No pilot when it would take more than half the searches allowed: the
-  // groups are then drawn by weight from the start.)
-  const long pilot_searches = kPilotSearchesPerGroup * static_cast<long>(groups.size());
-  const long pilot = groups.size() > 1 && 2 * pilot_searches <= max_pairs ? pilot_searches : 0;
+  // With many groups (clutter) the pilot takes fewer searches per group, down
+  // to kMinPilotSearchesPerGroup, so that it stays within half the searches
+  // allowed; beyond that there is no pilot and the groups are drawn by weight
+  // from the start.
+  const long num_groups = static_cast<long>(groups.size());
+  const long per_group =
+      num_groups > 1 ? std::min(kPilotSearchesPerGroup, max_pairs / (2 * num_groups)) : 0;
+  const long pilot = per_group >= kMinPilotSearchesPerGroup ? per_group * num_groups : 0;
+  // Searches after which a group that found nothing gets no more (never the
+  // only group).
+  const long give_up_after = num_groups < 2 ? std::numeric_limits<long>::max()
+                             : pilot > 0    ? per_group
+                                            : kPilotSearchesPerGroup;
   auto find_pair = [&](long k, int* group, int* walks) -> std::pair<int, int> {
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     std::mt19937_64 rng(DeriveSeed(seed, static_cast<std::uint64_t>(k)));
@@ -543,7 +557,7 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
   // Group weights: the share of a group's pair searches that found a pair,
   // with a prior of one half (Laplace-like), from the phases done so far. Every
   // group starts equal; a group with many antipodal pairs keeps its share. A
-  // group whose first kPilotSearchesPerGroup searches all failed (a wall, the
+  // group whose pilot searches (16, fewer in clutter) all failed (a wall, the
   // floor seen edge-on, a box seen face-on: each search spent all its
   // attempts) gets no more: a group finding a pair in 2 of 10 searches fails
   // 16 in a row with probability 0.8^16 = 3%. When every group is spent so,
@@ -552,7 +566,7 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
   auto reweigh = [&]() {
     double total = 0.0;
     for (size_t g = 0; g < groups.size(); ++g) {
-      if (!(found[g] == 0 && tries[g] >= kPilotSearchesPerGroup))
+      if (!(found[g] == 0 && tries[g] >= give_up_after))
         total += (static_cast<double>(found[g]) + 0.5) / (static_cast<double>(tries[g]) + 1.0);
       cumulative[g] = total;
     }

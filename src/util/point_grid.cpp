@@ -1,4 +1,5 @@
 #include "util/point_grid.hpp"
+#include "util/radix_sort.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,25 +17,6 @@ namespace graspeval::internal {
 namespace {
 
 inline std::uint64_t Hash(std::uint64_t key) { return key * 0x9E3779B97F4A7C15ull; }
-
-// LSD radix sort of (key, value) pairs by key, 11 bits a pass, passes above max_key skipped.
-void RadixSort(std::vector<std::uint64_t>* keys, std::vector<int>* values, std::uint64_t max_key) {
-  const std::size_t n = keys->size();
-  std::vector<std::uint64_t> k2(n);
-  std::vector<int> v2(n);
-  for (int shift = 0; shift < 64 && (max_key >> shift) != 0; shift += 11) {
-    std::size_t count[2049] = {0};
-    for (std::size_t i = 0; i < n; ++i) ++count[(((*keys)[i] >> shift) & 2047) + 1];
-    for (int b = 0; b < 2048; ++b) count[b + 1] += count[b];
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t dst = count[((*keys)[i] >> shift) & 2047]++;
-      k2[dst] = (*keys)[i];
-      v2[dst] = (*values)[i];
-    }
-    keys->swap(k2);
-    values->swap(v2);
-  }
-}
 
 }  // namespace
 
