@@ -104,8 +104,11 @@ TEST(CliRank, KeepRejectedListsStatusesWithoutRank) {
     }
   }
   EXPECT_GT(rejected, 0);
-  for (const auto& g : j["grasps"])
-    if (g["status"] == "ok") EXPECT_FALSE(g.contains("reason")) << g.dump();
+  for (const auto& g : j["grasps"]) {
+    if (g["status"] == "ok") {
+      EXPECT_FALSE(g.contains("reason")) << g.dump();
+    }
+  }
 }
 
 // Provenance: every contact says whether the sensor saw it, every grasp counts
