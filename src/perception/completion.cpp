@@ -1290,10 +1290,13 @@ Fit CompleteByHull(const Cluster& c, const CompletionOptions& o) {
   // Relative to the centroid, which lies inside the hull.
   const std::vector<Facet> facets = HullFacets(c.p.colwise() - c.centroid);
   if (facets.size() < 4) return Fail("hull: no three-dimensional convex hull (" + std::to_string(facets.size()) + " facets)");
-  // Each point's depth inside the hull: its distance to the nearest facet plane.
+  // Each point's depth inside the hull, its distance to the nearest facet
+  // plane, on a seeded subset of at most max_fit_points (the cost is points
+  // times facets).
+  const std::vector<int> subset = Subset(c.size(), o.max_fit_points, StageSeed(o.seed, 8));
   int inliers = 0;
   double square_sum = 0;
-  for (int i = 0; i < c.size(); ++i) {
+  for (const int i : subset) {
     const Vec3 x = c.p.col(i) - c.centroid;
     double depth = std::numeric_limits<double>::infinity();
     for (const Facet& f : facets) depth = std::min(depth, f.height - f.n.dot(x));
@@ -1306,7 +1309,7 @@ Fit CompleteByHull(const Cluster& c, const CompletionOptions& o) {
   Fit fit;
   CompletionResult& res = fit.result;
   res.shape = CompletionShape::kHull;
-  res.inlier_fraction = double(inliers) / double(c.size());
+  res.inlier_fraction = double(inliers) / double(subset.size());
   res.rms_m = inliers > 0 ? std::sqrt(square_sum / inliers) : 0.0;
   res.center_m = c.centroid;
   if (!(res.inlier_fraction >= o.min_hull_inlier_fraction))

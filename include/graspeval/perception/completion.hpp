@@ -164,8 +164,9 @@ struct CompletionOptions {
   /// The convex hull of the observed points closes a cluster that no primitive
   /// explains and that has no support plane to stand a mirror on (a segmented
   /// object, a one-sided scan): the smallest convex object the view allows.
-  /// Accepted when at least this share of the usable points lies within
-  /// inlier_distance_m of the hull's surface (a roughly convex object; the
+  /// Accepted when at least this share of the usable points (of a seeded
+  /// subset of at most max_fit_points of them) lies within inlier_distance_m
+  /// of the hull's surface (a roughly convex object; the
   /// shared bunny scan: 0.52; points scattered through a ball: 0.17), in (0, 1].
   double min_hull_inlier_fraction = 0.4;
 
