@@ -122,12 +122,13 @@ class AntipodalSampler {
   /// each batch of pair searches a group's weight becomes the share of its
   /// searches that found a pair (with a prior of one half), so groups without
   /// antipodal pairs (a wall, a floor fragment) stop taking the draws. The
-  /// first batch is a pilot of 16 searches per group, in turn (when that is at
-  /// most half the searches allowed); a group whose 16 first searches all
+  /// first batch is a pilot of 16 searches per group, in turn; in clutter
+  /// fewer per group, down to 4, so that it stays within half the searches
+  /// allowed (beyond that there is no pilot). A group whose pilot searches all
   /// failed gets none after them, since each of its searches spends every
-  /// attempt (on the Kinect floor scene 7 of 14 groups: the sampling took 40
-  /// ms of a frame before, 17 ms after). Points labelled -1 are never p but
-  /// may be the partner q.
+  /// attempt (on the Kinect depth frame 7 of 14 groups: the sampling took 40
+  /// ms of a frame before, 17 ms after); the only group is never given up.
+  /// Points labelled -1 are never p but may be the partner q.
   AntipodalSampler(PointsView points, NormalsView normals, const SamplingOptions& index_options,
                    const std::vector<int>* groups = nullptr, int min_group_points = 50);
 
