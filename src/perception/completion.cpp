@@ -1416,20 +1416,13 @@ CompletionResult CompleteCluster(PointsView points, NormalsView normals,
     }
     why = f.why;
   }
-  if (options.method == CompletionMethod::kHull ||
-      (options.method == CompletionMethod::kAuto && !c.support)) {
-    // Without a support plane a mirror has only the view ray to stand on
-    // (CompleteBySymmetry): auto closes the hull instead.
-    Fit f = CompleteByHull(c, options);
-    if (f.ok) {
-      f.result.num_used = used;
-      f.result.reason = why;
-      return f.result;
-    }
-    why += (why.empty() ? "" : "; ") + f.why;
-  } else if (options.method == CompletionMethod::kSymmetry ||
-             options.method == CompletionMethod::kAuto) {
-    Fit f = CompleteBySymmetry(c, options);
+  // Without a support plane a mirror has only the view ray to stand on
+  // (CompleteBySymmetry): auto closes the hull instead.
+  const bool hull = options.method == CompletionMethod::kHull ||
+                    (options.method == CompletionMethod::kAuto && !c.support);
+  if (hull || options.method == CompletionMethod::kSymmetry ||
+      options.method == CompletionMethod::kAuto) {
+    Fit f = hull ? CompleteByHull(c, options) : CompleteBySymmetry(c, options);
     if (f.ok) {
       f.result.num_used = used;
       f.result.reason = why;

@@ -208,6 +208,23 @@ void CompleteObjects(PreparedScene* out, const PrepareOptions& o) {
   out->completions = std::move(done);
 }
 
+// Points with a finite point and a non-zero finite normal, and those of them
+// whose normal faces the viewpoint (n . (v - p) >= 0).
+struct FacingCount {
+  long usable = 0, facing = 0;
+};
+
+FacingCount CountFacing(const Cloud& cloud, const Eigen::Vector3d& viewpoint) {
+  FacingCount out;
+  for (Eigen::Index i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3d n = cloud.normals.col(i);
+    if (!cloud.points.col(i).allFinite() || !n.allFinite() || !(n.norm() > 0.0)) continue;
+    ++out.usable;
+    if (n.dot(viewpoint - cloud.points.col(i)) >= 0.0) ++out.facing;
+  }
+  return out;
+}
+
 // A fused-looking cloud whose outward normals share a direction is one side of
 // an object (PrepareOptions::infer_viewpoint_min_normal_resultant): the sensor
 // is put beyond the points along the normals' mean, and the cloud becomes a
@@ -323,27 +340,15 @@ PreparedScene PrepareScene(Cloud cloud, const PrepareOptions& options) {
     // from it they follow another convention (inward, or towards another
     // viewpoint) and are turned towards it; a few facing away are left alone
     // (a cloud merged from several views keeps its far sides' normals).
-    long usable = 0, away = 0;
-    for (Eigen::Index i = 0; i < cloud.size(); ++i) {
-      const Eigen::Vector3d n = cloud.normals.col(i);
-      if (!cloud.points.col(i).allFinite() || !n.allFinite() || !(n.norm() > 0.0)) continue;
-      ++usable;
-      if (n.dot(out.viewpoint_B - cloud.points.col(i)) < 0.0) ++away;
-    }
-    if (2 * away > usable) {
+    const FacingCount count = CountFacing(cloud, out.viewpoint_B);
+    if (2 * (count.usable - count.facing) > count.usable) {
       perception::OrientNormals(cloud.points, &cloud.normals, perception::NormalOrientation::kViewpoint,
                                 out.viewpoint_B);
       out.normals_reoriented = true;
     }
   } else if (out.fused) {
-    long usable = 0, facing = 0;
-    for (Eigen::Index i = 0; i < cloud.size(); ++i) {
-      const Eigen::Vector3d n = cloud.normals.col(i);
-      if (!cloud.points.col(i).allFinite() || !n.allFinite() || !(n.norm() > 0.0)) continue;
-      ++usable;
-      if (n.dot(out.viewpoint_B - cloud.points.col(i)) >= 0.0) ++facing;
-    }
-    if (usable > 0 && facing >= 0.95 * static_cast<double>(usable)) {
+    const FacingCount count = CountFacing(cloud, out.viewpoint_B);
+    if (count.usable > 0 && count.facing >= 0.95 * static_cast<double>(count.usable)) {
       perception::OrientNormals(cloud.points, &cloud.normals, perception::NormalOrientation::kOutward,
                                 out.viewpoint_B);
       out.normals_reoriented = true;
