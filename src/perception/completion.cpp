@@ -115,6 +115,7 @@ void CompletionOptions::Validate() const {
     bad("normal_distance_weight", "must be in [0, 1)");
   if (!(max_normal_angle_rad > 0 && max_normal_angle_rad <= M_PI / 2))
     bad("max_normal_angle_rad", "must be in (0, pi/2]");
+  fraction(max_silhouette_gap, "max_silhouette_gap");
   positive(min_radius_m, "min_radius_m");
   positive(max_radius_m, "max_radius_m");
   if (!(max_radius_m > min_radius_m)) bad("max_radius_m", "must be > min_radius_m");
@@ -477,6 +478,82 @@ void RefineCylinder(const Cluster& c, const CompletionOptions& o, Vec3* a, Vec3*
   }
 }
 
+// A standing cylinder (axis d, from the support) seen from the viewpoint:
+// replaces the free fit's radius *r and axis position *a by the circle, in the
+// plane across the axis, tangent to the two extreme rays from the viewpoint
+// past the points above the support, with only its distance along their
+// bisector fitted (Gauss-Newton, side points reselected as in RefineCylinder).
+// Every point of the solid projects inside that circle, so the extremes are
+// where the rays graze the side, and a ray keeps its angle whatever the depth
+// noise along it. False (nothing changed) when the view says too little or an
+// extreme ray is more than max_silhouette_gap of the radius from the free
+// circle's tangent: something else made that edge of the silhouette.
+bool FitCylinderToSilhouette(const Cluster& c, const CompletionOptions& o, const Vec3& d, Vec3* a,
+                             double* r) {
+  if (!c.support) return false;
+  const Vec3 u = Perpendicular(d), w = d.cross(u);
+  auto across = [&](const Vec3& p) { return Eigen::Vector2d(p.dot(u), p.dot(w)); };
+  const Eigen::Vector2d eye = across(c.viewpoint), centre = across(*a);
+  const double dist = (centre - eye).norm();
+  if (!(dist > 2 * *r)) return false;  // viewpoint at or inside the side
+  const Eigen::Vector2d ahead = (centre - eye) / dist, left(-ahead.y(), ahead.x());
+  // Ray angles about the viewpoint from its direction to the free axis; the
+  // support's band is left out (the table's edge around the foot).
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  int above = 0;
+  for (int i = 0; i < c.size(); ++i) {
+    if (c.support->Height(c.p.col(i)) <= o.inlier_distance_m) continue;
+    const Eigen::Vector2d v = across(c.p.col(i)) - eye;
+    const double angle = std::atan2(v.dot(left), v.dot(ahead));
+    lo = std::min(lo, angle);
+    hi = std::max(hi, angle);
+    ++above;
+  }
+  if (above < 20 || !(lo < 0 && hi > 0 && hi - lo < M_PI)) return false;
+  // The free circle is tangent to the rays at +-asin(r / dist).
+  const double gap = o.max_silhouette_gap * *r;
+  if (std::abs(dist * std::sin(hi) - *r) > gap || std::abs(dist * std::sin(-lo) - *r) > gap)
+    return false;
+  const double half = 0.5 * (hi - lo), mid = 0.5 * (hi + lo), s = std::sin(half);
+  const Eigen::Vector2d b = std::cos(mid) * ahead + std::sin(mid) * left;
+  // Centre eye + t b, radius t s; t starts where the free circle's front is.
+  double t = (dist - *r) / (1 - s);
+  const double cos_max = std::cos(o.max_normal_angle_rad);
+  for (int outer = 0; outer < 3; ++outer) {
+    std::vector<int> idx;
+    for (int i = 0; i < c.size(); ++i) {
+      const Eigen::Vector2d q = across(c.p.col(i)) - eye - t * b;
+      const double rho = q.norm();
+      const Vec3 radial = q.x() * u + q.y() * w;
+      if (rho > 1e-12 && std::abs(rho - t * s) <= o.inlier_distance_m &&
+          c.n.col(i).dot(radial) >= cos_max * rho)
+        idx.push_back(i);
+    }
+    if (idx.size() < 20) return false;
+    for (int it = 0; it < 4; ++it) {
+      double jtj = 0, jtf = 0;
+      for (int i : idx) {
+        const Eigen::Vector2d q = across(c.p.col(i)) - eye - t * b;
+        const double rho = q.norm();
+        if (!(rho > 1e-12)) continue;
+        const double j = -q.dot(b) / rho - s;  // d (rho - t s) / d t
+        jtj += j * j;
+        jtf += j * (rho - t * s);
+      }
+      if (!(jtj > 0)) return false;
+      const double step = -jtf / jtj;
+      if (!std::isfinite(step)) return false;
+      t += step;
+      if (std::abs(step) < 1e-9) break;
+    }
+  }
+  if (!(t * s >= o.min_radius_m && t * s <= o.max_radius_m)) return false;
+  const Eigen::Vector2d shift = eye + t * b - centre;
+  *a += shift.x() * u + shift.y() * w;
+  *r = t * s;
+  return true;
+}
+
 Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near,
                 const CompletionOptions& o) {
   using Model = Seeded<pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal>>;
@@ -505,6 +582,9 @@ Fit FitCylinder(const Cluster& c, const PclSet& s, const NearObserved& near,
       RefineCylinder(c, o, &a, &d, &r, /*fix_axis=*/true);
       if (!(r >= o.min_radius_m && r <= o.max_radius_m))
         return Fail("cylinder: radius " + Fmt(r) + " m outside the limits");
+      // The free circle is the least-squares answer for the visible half
+      // only; the silhouette fixes the width (false: the free fit stays).
+      if (o.cylinder_from_silhouette) FitCylinderToSilhouette(c, o, d, &a, &r);
     } else if (std::abs(along) > std::sin(o.max_axis_angle_rad)) {
       return Fail("cylinder: axis " + Fmt(std::acos(std::min(1.0, std::abs(along))) * 180 / M_PI) +
                   " deg from the support normal: neither standing nor lying");

@@ -140,6 +140,78 @@ TEST(Completion, StandingCylinderNoisyViewEstimatedNormals) {
   ExpectHiddenSurface(r, v, solid, 0.002);
 }
 
+// A can whose front is 2 mm flatter than a circle (the cylinder cut by the
+// plane x = r - flat; the camera looks along -x): a free circle through the
+// visible half reads the flat front as a larger radius with its axis pushed
+// back, while the silhouette, the width across the view, is still 2 r.
+Solid FlatFrontCylinder(double r, double h, double flat) {
+  const Solid round = Cylinder(r, h);
+  const double cut = r - flat;
+  Solid s = round;
+  s.intersect = [round, cut](const Vec3& o, const Vec3& d) {
+    // Entry into the intersection of two convex solids: the later entry,
+    // where it lies inside the other one.
+    Hit best;
+    const Hit side = round.intersect(o, d);
+    if (side.t > 0 && (o + side.t * d).x() <= cut) best = side;
+    if (o.x() > cut && d.x() < 0) {
+      const double t = (cut - o.x()) / d.x();
+      if (round.sdf(o + t * d) <= 0 && (best.t < 0 || t > best.t || side.t < 0)) best = Hit{t, Vec3::UnitX()};
+    }
+    return best;
+  };
+  s.sdf = [round, cut](const Vec3& p) { return std::max(round.sdf(p), p.x() - cut); };
+  return s;
+}
+
+TEST(Completion, StandingCylinderRadiusFromItsSilhouetteDespiteAFlatFront) {
+  const Solid solid = FlatFrontCylinder(kRadius, kHeight, 0.002);
+  const View v = Render(solid, Vec3(0, 0, 0.05), 0.6, 35, 0, 0.0005);
+  const Eigen::Matrix3Xd normals = EstimatedNormals(v);
+  const CompletionResult r = CompleteCluster(v.points, normals, Vec3::Zero(), v.support);
+  ASSERT_EQ(r.shape, CompletionShape::kCylinder) << r.reason;
+  EXPECT_NEAR(r.radius_m, kRadius, 0.0005);
+  EXPECT_LT(v.ToWorld(r.center_m).head<2>().norm(), 0.0008);
+  // The hidden back wall on the true one.
+  for (Eigen::Index i = 0; i < r.points.cols(); ++i) {
+    const Vec3 p = v.ToWorld(r.points.col(i));
+    if (p.x() < -0.01) EXPECT_LT(std::abs(solid.sdf(p)), 0.0015) << i;
+  }
+  // The free fit, as before: more than a millimetre too large, the back wall further out.
+  CompletionOptions free_fit;
+  free_fit.cylinder_from_silhouette = false;
+  const CompletionResult f = CompleteCluster(v.points, normals, Vec3::Zero(), v.support, free_fit);
+  ASSERT_EQ(f.shape, CompletionShape::kCylinder) << f.reason;
+  EXPECT_GT(f.radius_m - kRadius, 0.001);
+}
+
+// One silhouette edge hidden (the points beyond y = 0.5 r cut away, as a
+// neighbour in front would): the outline no longer gives the width, and the
+// free fit is kept.
+TEST(Completion, StandingCylinderKeepsTheFreeFitWhenAnEdgeOfItsSilhouetteIsHidden) {
+  const Solid solid = Cylinder(kRadius, kHeight);
+  const View full = Render(solid, Vec3(0, 0, 0.05), 0.6, 35, 0);
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < full.points.cols(); ++i)
+    if (full.ToWorld(full.points.col(i)).y() < 0.5 * kRadius) keep.push_back(i);
+  Eigen::Matrix3Xd P(3, Eigen::Index(keep.size())), N(3, Eigen::Index(keep.size()));
+  for (std::size_t k = 0; k < keep.size(); ++k) {
+    P.col(Eigen::Index(k)) = full.points.col(keep[k]);
+    N.col(Eigen::Index(k)) = full.normals.col(keep[k]);
+  }
+  const CompletionResult r = CompleteCluster(P, N, Vec3::Zero(), full.support);
+  ASSERT_EQ(r.shape, CompletionShape::kCylinder) << r.reason;
+  EXPECT_NEAR(r.radius_m, kRadius, 0.0005);
+  EXPECT_LT(full.ToWorld(r.center_m).head<2>().norm(), 0.001);
+  // Without the check the cut edge sets the width: a wrong cylinder, which
+  // then explains too few of the points to be accepted.
+  CompletionOptions no_check;
+  no_check.max_silhouette_gap = 1.0;
+  const CompletionResult u = CompleteCluster(P, N, Vec3::Zero(), full.support, no_check);
+  EXPECT_TRUE(u.shape != CompletionShape::kCylinder || std::abs(u.radius_m - kRadius) > 0.003)
+      << ToString(u.shape) << " radius " << u.radius_m;
+}
+
 TEST(Completion, LyingCylinderAxisInTheSupportPlane) {
   // Axis along world x, resting on the table: the same solid turned 90 degrees.
   const Solid upright = Cylinder(0.03, 0.12);

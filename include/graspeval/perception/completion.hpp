@@ -119,6 +119,23 @@ struct CompletionOptions {
   /// circumference, radians in [0, 2 pi] (one view sees about pi; a large
   /// radius fitted to a gently curved patch covers a few degrees).
   double min_cylinder_arc_rad = 1.5;
+  /// A standing cylinder's radius and the axis position across the view come
+  /// from its silhouette: the two extreme rays from the viewpoint past the
+  /// observed points, about the axis, are tangent to the side, which fixes the
+  /// radius and the axis up to its distance from the viewpoint; only that
+  /// distance is fitted to the side points. Real cans are not round to a
+  /// millimetre, and a free circle fitted to the visible half turns a
+  /// flattened front into a larger radius and an axis pushed back (the YCB
+  /// soup can's front is 2 mm flatter than its sides on two of the truth
+  /// benchmark's views: radius 35.6 mm for 33.9 mm, the completed back wall
+  /// 5 mm out); its width across the view is still its diameter there. Depth
+  /// noise moves a point along its ray, so the silhouette's angles are free
+  /// of it. False: the free fit.
+  bool cylinder_from_silhouette = true;
+  /// ... unless an extreme ray misses the free fit's tangent by more than this
+  /// share of its radius, in (0, 1]: an occluder or a neighbour cutting or
+  /// widening the silhouette (the soup can's views: at most 0.08).
+  double max_silhouette_gap = 0.15;
   /// Cylinder and sphere radius limits, metres (0 < min < max).
   double min_radius_m = 0.005;
   double max_radius_m = 0.15;
