@@ -265,6 +265,8 @@ const std::string& Frame720() {
   return path;
 }
 
+// Args: frame (0: the Kinect depth PNG, 1: the rendered 1280 x 720 PCD), knn
+// (1: the kNN normals peer), screen (RankOptions::screen_approaches).
 void BM_WholeFrame(benchmark::State& state) {
   const bool hd = state.range(0) == 1;
   const std::string dir = std::string(GRASPEVAL_REALDATA_DIR) + "/depth/pcl_kinect_frame/frame_20121214T142255.814212_depth";
@@ -299,6 +301,7 @@ void BM_WholeFrame(benchmark::State& state) {
     pipeline::RankOptions ro;
     ro.sampling.num_samples = 2000;
     ro.top_k = 10;
+    ro.screen_approaches = state.range(2) == 1;
     t = Clock::now();
     const pipeline::RankResult r = ev.Rank(ro);
     rank_s += since(t);
@@ -322,11 +325,13 @@ void BM_WholeFrame(benchmark::State& state) {
   state.counters["peak_rss_MB"] = PeakRssMb();
 }
 BENCHMARK(BM_WholeFrame)
-    ->ArgNames({"frame", "knn"})
-    ->Args({0, 0})
-    ->Args({0, 1})
-    ->Args({1, 0})
-    ->Args({1, 1})
+    ->ArgNames({"frame", "knn", "screen"})
+    ->Args({0, 0, 1})
+    ->Args({0, 0, 0})
+    ->Args({0, 1, 1})
+    ->Args({1, 0, 1})
+    ->Args({1, 0, 0})
+    ->Args({1, 1, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -16,7 +16,7 @@
 //
 //   graspeval_bench_truth [--views N] [--noise off|on|both] [--methods none,primitive,...]
 //                         [--objects NAME,...] [--samples N] [--threads T] [--realdata DIR]
-//                         [--verbose]
+//                         [--verbose] [--no-approach-screen] [--inferred-friction-factor F]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -66,6 +66,8 @@ struct Args {
   int threads = 2;
   std::string realdata = GRASPEVAL_REALDATA_DIR;
   bool verbose = false;
+  bool screen = true;  // RankOptions::screen_approaches
+  double inferred_friction_factor = graspeval::pipeline::EvaluatorOptions{}.inferred_friction_factor;
 };
 
 Args Parse(int argc, char** argv) {
@@ -102,11 +104,18 @@ Args Parse(int argc, char** argv) {
       a.realdata = value();
     } else if (key == "--verbose") {
       a.verbose = true;
+    } else if (key == "--no-approach-screen") {
+      a.screen = false;
+    } else if (key == "--inferred-friction-factor") {
+      a.inferred_friction_factor = std::stod(value());
+      if (!(a.inferred_friction_factor > 0.0 && a.inferred_friction_factor <= 1.0))
+        throw std::invalid_argument("--inferred-friction-factor must be in (0, 1]");
     } else if (key == "--help" || key == "-h") {
       std::printf(
           "graspeval_bench_truth [--views N (8)] [--noise off|on|both (both)]\n"
           "  [--methods none,primitive,symmetry,auto] [--objects NAME,...] [--samples N (2000)]\n"
-          "  [--threads T (2)] [--realdata DIR] [--verbose]\n");
+          "  [--threads T (2)] [--realdata DIR] [--verbose] [--no-approach-screen]\n"
+          "  [--inferred-friction-factor F (0.8)]\n");
       std::exit(0);
     } else {
       throw std::invalid_argument("unknown option " + key);
@@ -233,6 +242,8 @@ int main(int argc, char** argv) {
     graspeval::test::TruthOptions options;
     options.num_samples = args.samples;
     options.num_threads = args.threads;
+    options.screen_approaches = args.screen;
+    options.inferred_friction_factor = args.inferred_friction_factor;
     const auto start = std::chrono::steady_clock::now();
 
     // (noise index, method index) and (noise index, object index, method index).

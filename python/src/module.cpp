@@ -1144,7 +1144,7 @@ rank() and evaluate() release the GIL: Python threads can run them at once.)doc"
       .def(
           "rank",
           [](const PyEvaluator& self, int num_samples, int top_k, std::uint64_t seed, int threads,
-             bool keep_rejected, double min_separation_m, double min_separation_rad,
+             bool keep_rejected, double min_separation_m, double min_separation_rad, bool screen_approaches,
              const py::kwargs& unknown) {
             RejectUnknownOptions("Evaluator.rank", unknown);
             if (num_samples < 0) ValueError("num_samples: must be >= 0");
@@ -1156,6 +1156,7 @@ rank() and evaluate() release the GIL: Python threads can run them at once.)doc"
             ro.keep_rejected = keep_rejected;
             ro.min_separation_m = min_separation_m;
             ro.min_separation_rad = min_separation_rad;
+            ro.screen_approaches = screen_approaches;
             py::gil_scoped_release release;
             const double begin = MonotonicNow();
             std::shared_ptr<const pipeline::Evaluator> ev = self.Get(threads);
@@ -1166,14 +1167,19 @@ rank() and evaluate() release the GIL: Python threads can run them at once.)doc"
           py::arg("num_samples") = 500, py::arg("top_k") = 10, py::arg("seed") = 1,
           py::arg("threads") = 1, py::arg("keep_rejected") = false,
           py::arg("min_separation_m") = pipeline::RankOptions{}.min_separation_m,
-          py::arg("min_separation_rad") = pipeline::RankOptions{}.min_separation_rad, R"doc(
+          py::arg("min_separation_rad") = pipeline::RankOptions{}.min_separation_rad,
+          py::arg("screen_approaches") = pipeline::RankOptions{}.screen_approaches, R"doc(
 Samples num_samples antipodal candidates (seeded: the same seed gives the same
 ranking for any thread count), evaluates them and returns a Result with the
 top_k best that hold (0 = all), best first; keep_rejected adds the rejected
 candidates with their status. A holding grasp whose tool centre lies within
 min_separation_m (metres) of a better listed one, with a rotation within
 min_separation_rad, is left out as a near-duplicate (summary['duplicates']
-counts them; 0 lists every grasp). The same as `graspeval rank`.)doc")
+counts them; 0 lists every grasp). With screen_approaches (parallel jaws) the
+sampler drops approaches whose palm meets the points or whose open gripper
+reaches below the support plane, and tries the pair's other approaches
+(summary['sampling']['approaches_screened'] counts them). The same as
+`graspeval rank`.)doc")
       .def(
           "evaluate",
           [](const PyEvaluator& self, const py::handle& poses, const py::object& top_k, int threads,

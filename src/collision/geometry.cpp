@@ -482,6 +482,27 @@ bool BoxHitsObject(const Scene& scene, const OrientedBox& box, CollisionBackend 
   return BoxHitsObjectImpl(scene.data(), box, backend);
 }
 
+bool GripperScreenClear(const Scene& scene, const ParallelJawGripper& gripper, const Eigen::Isometry3d& X_BG,
+                        const GeometryOptions& options) {
+  options.Validate();
+  CheckPose(X_BG);
+  const SceneData& s = scene.data();
+  const double w = options.opening_m > 0.0 ? std::min(options.opening_m, gripper.max_opening_m) : gripper.max_opening_m;
+  const std::vector<OrientedBox> boxes = GripperBoxes(gripper, Eigen::Isometry3d::Identity(), w);
+  const size_t n_palm = gripper.palm_boxes.empty() ? 1 : gripper.palm_boxes.size();
+  // Every box against the plane (a few products each), then the object
+  // against the palm box nearest the fingers only (largest centre z; ties: the
+  // first): it is the one an object between the fingers meets first, and a
+  // point query over a palm-sized box is the costly test.
+  size_t nearest = 0;
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    const OrientedBox b = Grown(boxes[i], options.collision_margin_m).Transformed(X_BG);
+    if (s.plane && BoxHitsPlane(*s.plane, b)) return false;
+    if (i < n_palm && boxes[i].center.z() > boxes[nearest].center.z()) nearest = i;
+  }
+  return !BoxHitsObjectImpl(s, Grown(boxes[nearest], options.collision_margin_m).Transformed(X_BG), options.backend);
+}
+
 double FclBoxDistance(const Scene& scene, const OrientedBox& b) {
   const SceneData& s = scene.data();
   const fcl::Boxd box(2.0 * b.half_extents);

@@ -557,6 +557,14 @@ RankResult Evaluator::Rank(const RankOptions& options, const ProgressCallback& p
     }
   }
   UseSupportPlane(scene_, &sampling);
+  if (options.screen_approaches && !sampling.approach_screen) {
+    collision::GeometryOptions screen = options_.geometry;
+    screen.Validate();
+    gripper_.Validate();
+    sampling.approach_screen = [this, screen](const Eigen::Matrix4d& X_BG) {
+      return collision::GripperScreenClear(scene_, gripper_, Eigen::Isometry3d(X_BG), screen);
+    };
+  }
   SamplingStats stats;
   const std::vector<Candidate> candidates = sampler_->Matches(sampling)
                                                 ? sampler_->Sample(sampling, options.seed, &stats)
@@ -567,6 +575,7 @@ RankResult Evaluator::Rank(const RankOptions& options, const ProgressCallback& p
   out.summary.pair_searches = stats.pair_searches;
   out.summary.line_walks = stats.line_walks;
   out.summary.pairs_found = stats.pairs_found;
+  out.summary.approaches_screened = stats.approaches_screened;
   return out;
 }
 

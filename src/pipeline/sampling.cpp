@@ -76,9 +76,10 @@ Eigen::Matrix4d GraspPose(const Eigen::Vector3d& center_B, const Eigen::Vector3d
 namespace {
 
 // The candidates of one pair (p sampled, q opposite): approach directions
-// about the closing axis, as the header describes.
+// about the closing axis, as the header describes, minus those the screen
+// turns down (counted in *screened).
 void AppendApproaches(const Eigen::Vector3d& p, const Eigen::Vector3d& q, int index_p, int index_q,
-                      const SamplingOptions& options, std::vector<Candidate>* out) {
+                      const SamplingOptions& options, std::vector<Candidate>* out, long* screened) {
   const int angles = options.num_approach_angles;
   const Eigen::Vector3d center = 0.5 * (p + q);
   const Eigen::Vector3d y = (p - q).normalized();
@@ -87,7 +88,7 @@ void AppendApproaches(const Eigen::Vector3d& p, const Eigen::Vector3d& q, int in
   if (z0.norm() < 1e-9) z0 = y.unitOrthogonal();
   z0.normalize();
   const Eigen::Vector3d w = y.cross(z0);
-  for (int j = 0; j < angles && static_cast<int>(out->size()) < options.num_samples; ++j) {
+  for (int j = 0; j < angles; ++j) {
     const double theta = angles == 1 ? 0.0
                                      : -options.approach_spread_rad +
                                            2.0 * options.approach_spread_rad * j / (angles - 1);
@@ -95,6 +96,10 @@ void AppendApproaches(const Eigen::Vector3d& p, const Eigen::Vector3d& q, int in
     if (options.up_B && z.dot(*options.up_B) > options.max_approach_up_dot) continue;
     Candidate cand;
     cand.X_BG = GraspPose(center + options.tcp_offset_m * z, y, z);
+    if (options.approach_screen && !options.approach_screen(cand.X_BG)) {
+      ++*screened;
+      continue;
+    }
     cand.pair_width_m = (p - q).norm();
     cand.point_a = index_p;
     cand.point_b = index_q;
@@ -387,7 +392,11 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
   const double facing_budget = cone_half_angle + max_facing;
   const double r = options.line_radius_m, r2 = r * r;
   const int angles = options.num_approach_angles;
-  const long max_pairs = 4L * ((options.num_samples + angles - 1) / angles) + 16;
+  // The bound on pair searches: 4 per pair needed when every approach is
+  // emitted, twice that with a screen (on the shared recordings it turns down
+  // about half of the approaches).
+  const long max_pairs =
+      (options.approach_screen ? 8L : 4L) * ((options.num_samples + angles - 1) / angles) + 16;
   out.reserve(static_cast<size_t>(options.num_samples));
   // Sample points along the line, r apart; the cells within 1.12 r of each
   // (cells are 2 r wide) cover every point within r of the line: such a point
@@ -554,6 +563,8 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
   const int threads = std::max(1, options.num_threads);
   std::vector<std::pair<int, int>> pairs;
   std::vector<int> pair_group, pair_walks;
+  std::vector<std::vector<Candidate>> pair_candidates;
+  std::vector<long> pair_screened;
   // Group weights: the share of a group's pair searches that found a pair,
   // with a prior of one half (Laplace-like), from the phases done so far. Every
   // group starts equal; a group with many antipodal pairs keeps its share. A
@@ -586,10 +597,20 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
     pairs.assign(static_cast<size_t>(k1 - k0), {-1, -1});
     pair_group.assign(static_cast<size_t>(k1 - k0), -1);
     pair_walks.assign(static_cast<size_t>(k1 - k0), 0);
+    pair_candidates.assign(static_cast<size_t>(k1 - k0), {});
+    pair_screened.assign(static_cast<size_t>(k1 - k0), 0);
     auto work = [&](int t) {
-      for (long k = k0 + t; k < k1; k += threads)
-        pairs[static_cast<size_t>(k - k0)] =
-            find_pair(k, &pair_group[static_cast<size_t>(k - k0)], &pair_walks[static_cast<size_t>(k - k0)]);
+      for (long k = k0 + t; k < k1; k += threads) {
+        const size_t i = static_cast<size_t>(k - k0);
+        pairs[i] = find_pair(k, &pair_group[i], &pair_walks[i]);
+        const auto [a, b] = pairs[i];
+        if (b < 0) continue;
+        // The approaches (and their screen, the costly part) in the searches'
+        // threads; they depend on the pair only.
+        AppendApproaches(x.position[static_cast<size_t>(a)], x.position[static_cast<size_t>(b)],
+                         x.original[static_cast<size_t>(a)], x.original[static_cast<size_t>(b)], options,
+                         &pair_candidates[i], &pair_screened[i]);
+      }
     };
     std::vector<std::thread> pool;
     for (int t = 1; t < threads && t < k1 - k0; ++t) pool.emplace_back(work, t);
@@ -609,11 +630,12 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
     }
     const bool any_left = groups.empty() || reweigh();
     for (long k = k0; k < k1 && static_cast<int>(out.size()) < options.num_samples; ++k) {
-      const auto [a, b] = pairs[static_cast<size_t>(k - k0)];
-      if (b < 0) continue;
-      AppendApproaches(x.position[static_cast<size_t>(a)], x.position[static_cast<size_t>(b)],
-                       x.original[static_cast<size_t>(a)], x.original[static_cast<size_t>(b)],
-                       options, &out);
+      const size_t i = static_cast<size_t>(k - k0);
+      if (stats) stats->approaches_screened += pair_screened[i];
+      for (const Candidate& c : pair_candidates[i]) {
+        if (static_cast<int>(out.size()) >= options.num_samples) break;
+        out.push_back(c);
+      }
     }
     k0 = k1;
     if (!any_left) break;

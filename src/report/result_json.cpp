@@ -105,7 +105,7 @@ nlohmann::json SummaryJson(const pipeline::RankSummary& s, const RunInfo& info) 
       {"objects", s.objects},
       {"objects_holding", s.objects_holding},
       {"status_counts", counts},
-      {"sampling", {{"pair_searches", s.pair_searches}, {"line_walks", s.line_walks}, {"pairs_found", s.pairs_found}}},
+      {"sampling", {{"pair_searches", s.pair_searches}, {"line_walks", s.line_walks}, {"pairs_found", s.pairs_found}, {"approaches_screened", s.approaches_screened}}},
       {"completion", info.completion.is_null() ? nlohmann::json::object() : info.completion},
       {"timings_s",
        {{"read", info.read_s},

@@ -75,6 +75,27 @@ TEST(CliRank, OutputHasTheDocumentedKeys) {
   EXPECT_GE(8 * sm["pairs_found"].get<long>(), s["candidates"].get<long>());
 }
 
+// The sampler's approach screen (on by default) and --no-approach-screen: the
+// screened run counts what it turned down and passes more candidates through
+// the collision stage; the plain one emits every approach.
+TEST(CliRank, ApproachScreenIsCountedAndCanBeTurnedOff) {
+  const std::string a = TmpPath("rank_screen_on.json"), b = TmpPath("rank_screen_off.json");
+  const std::string args = "rank --scene box_on_table --gripper franka_panda --num-samples 300 --top 0 --seed 2";
+  const RunResult on = RunCli(args + " -o " + a);
+  ASSERT_EQ(on.exit_code, 0) << on.err;
+  const RunResult off = RunCli(args + " --no-approach-screen -o " + b);
+  ASSERT_EQ(off.exit_code, 0) << off.err;
+  const nlohmann::json s_on = ReadJson(a)["summary"], s_off = ReadJson(b)["summary"];
+  EXPECT_GT(s_on["sampling"]["approaches_screened"].get<long>(), 0) << s_on["sampling"].dump();
+  EXPECT_EQ(s_off["sampling"]["approaches_screened"].get<long>(), 0);
+  EXPECT_EQ(s_on["candidates"].get<int>(), 300);
+  EXPECT_EQ(s_off["candidates"].get<int>(), 300);
+  EXPECT_GT(s_on["collision_free"].get<int>(), s_off["collision_free"].get<int>());
+  EXPECT_GE(s_on["holding"].get<int>(), s_off["holding"].get<int>());
+  const RunResult help = RunCli("rank --help");
+  EXPECT_NE(help.out.find("--no-approach-screen"), std::string::npos);
+}
+
 TEST(CliRank, KeepRejectedListsStatusesWithoutRank) {
   const std::string out = TmpPath("rank_rejected.json");
   const RunResult r = RunCli("rank --scene box_on_table --gripper robotiq_2f85 --num-samples 60 --top 0 --keep-rejected -o " + out);

@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 
+#include "graspeval/collision/geometry.hpp"
 #include "graspeval/collision/gripper.hpp"
 #include "graspeval/collision/scene.hpp"
 #include "graspeval/pipeline/evaluator.hpp"
@@ -76,6 +77,7 @@ TEST(Evaluator, DefaultSamplerConeRaisesTheHoldingShare) {
   for (const Case& c : cases) {
     const Evaluator ev = MakeEvaluator(c.scene);
     RankOptions ro = Sampling(kSamples, 1, c.scene);
+    ro.screen_approaches = false;  // the shares above were measured without it
     const RankResult by_default = ev.Rank(ro);
     ro.sampling.friction_coefficient = 1.0;
     const RankResult wide = ev.Rank(ro);
@@ -189,6 +191,34 @@ TEST(Evaluator, GivenPosesGetTheirStatus) {
   EXPECT_TRUE(t.grasps[0].metrics.force_closure->value);
   ASSERT_TRUE(r.grasps[0].metrics.force_closure.has_value());
   EXPECT_TRUE(r.grasps[0].metrics.force_closure->value);
+}
+
+// The sampler's approach screen is part of the collision stage: every
+// approach it turns down is one the stage rejects, and with it the candidates
+// go to poses that pass.
+TEST(Evaluator, ApproachScreenDropsOnlyApproachesTheCollisionStageRejects) {
+  const GeneratedScene g = MakeBoxOnTable();
+  const Evaluator ev = MakeEvaluator(g, 2);
+  RankOptions off = Sampling(400, 3, g);
+  off.screen_approaches = false;
+  const RankResult plain = ev.Rank(off);
+  EXPECT_EQ(plain.summary.approaches_screened, 0);
+  int failing = 0;
+  for (const GraspResult& r : plain.grasps) {
+    if (collision::GripperScreenClear(ev.scene(), ev.gripper(), Eigen::Isometry3d(r.X_BG), ev.options().geometry))
+      continue;
+    ++failing;
+    EXPECT_EQ(r.status, GraspStatus::kInCollision) << r.candidate_index << ": " << r.reason;
+  }
+  EXPECT_GT(failing, 40) << "the box's palm collisions";
+  const RankResult screened = ev.Rank(Sampling(400, 3, g));
+  EXPECT_GT(screened.summary.approaches_screened, 0);
+  EXPECT_EQ(screened.summary.candidates, 400);
+  for (const GraspResult& r : screened.grasps)
+    EXPECT_TRUE(collision::GripperScreenClear(ev.scene(), ev.gripper(), Eigen::Isometry3d(r.X_BG), ev.options().geometry))
+        << r.candidate_index;
+  EXPECT_GT(screened.summary.collision_free, plain.summary.collision_free + failing / 2);
+  EXPECT_GT(screened.summary.holding, plain.summary.holding);
 }
 
 TEST(Evaluator, SummaryCountsEvaluatedMechanicsAsScored) {

@@ -1,6 +1,7 @@
 // Generated scenes, antipodal sampling, the score and the ranking order.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -202,6 +203,51 @@ TEST(Sampling, SameSeedSameCandidatesOtherSeedOthers) {
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].X_BG, b[i].X_BG);
   ASSERT_FALSE(c.empty());
   EXPECT_NE(a[0].X_BG, c[0].X_BG);
+}
+
+TEST(Sampling, ApproachScreenDropsApproachesAndTheSamplerMakesUpForThem) {
+  const GeneratedScene s = MakeCylinderOnTable();
+  SamplingOptions o;
+  o.num_samples = 300;
+  o.up_B = s.table_normal_B;
+  o.plane_offset_m = s.table_offset_m;
+  o.exclude_below_m = 0.005;
+  o.viewpoint_B = s.object_center_B + Eigen::Vector3d(0.0, -0.5, 0.5);
+  SamplingStats plain_stats;
+  const AntipodalSampler sampler(s.cloud.points, s.cloud.normals, o);
+  const std::vector<Candidate> plain = sampler.Sample(o, 4, &plain_stats);
+  ASSERT_EQ(static_cast<int>(plain.size()), o.num_samples);
+  EXPECT_EQ(plain_stats.approaches_screened, 0);
+  // A screen keeping the approaches that lean towards -x only: about half.
+  std::atomic<long> calls{0};
+  o.approach_screen = [&calls](const Eigen::Matrix4d& X) {
+    ++calls;
+    return X(0, 2) < 0.0;
+  };
+  for (int threads : {1, 2}) {
+    o.num_threads = threads;
+    SamplingStats stats;
+    calls = 0;
+    const std::vector<Candidate> screened = sampler.Sample(o, 4, &stats);
+    ASSERT_EQ(static_cast<int>(screened.size()), o.num_samples) << "more pairs make up for the dropped approaches";
+    for (const Candidate& c : screened) EXPECT_LT(c.X_BG(0, 2), 0.0);
+    EXPECT_GT(stats.approaches_screened, 50);
+    EXPECT_GT(stats.pair_searches, plain_stats.pair_searches);
+    EXPECT_GE(calls.load(), static_cast<long>(screened.size()) + stats.approaches_screened);
+    // The kept approaches are the plain sampler's that pass, in its order, for
+    // the pairs both used.
+    std::vector<Candidate> passing;
+    for (const Candidate& c : plain)
+      if (c.X_BG(0, 2) < 0.0) passing.push_back(c);
+    ASSERT_FALSE(passing.empty());
+    for (size_t i = 0; i < passing.size(); ++i) EXPECT_EQ(passing[i].X_BG, screened[i].X_BG) << i;
+  }
+  // A screen that turns every approach down: no candidate, and the sampling ends.
+  o.approach_screen = [](const Eigen::Matrix4d&) { return false; };
+  SamplingStats none_stats;
+  EXPECT_TRUE(sampler.Sample(o, 4, &none_stats).empty());
+  EXPECT_GT(none_stats.approaches_screened, 0);
+  EXPECT_GT(none_stats.pairs_found, 0);
 }
 
 TEST(Sampling, FlatTableAloneGivesNoCandidates) {

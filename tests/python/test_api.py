@@ -216,6 +216,14 @@ def test_same_ranking_for_any_thread_count(box_evaluator):
     assert b.summary["threads"] == 2
 
 
+def test_approach_screen_on_by_default_and_optional(box_evaluator):
+    on = box_evaluator.rank(num_samples=300, top_k=0, seed=2)
+    off = box_evaluator.rank(num_samples=300, top_k=0, seed=2, screen_approaches=False)
+    assert on.summary["sampling"]["approaches_screened"] > 0
+    assert off.summary["sampling"]["approaches_screened"] == 0
+    assert on.summary["collision_free"] > off.summary["collision_free"]
+
+
 @pytest.mark.parametrize("name", ["score_soft_finger.json", "score_point_friction_1kg.json",
                                   "score_elliptic_twist.json", "score_cube_frictionless.json"])
 def test_score_matches_the_cli(name):

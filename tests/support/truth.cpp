@@ -445,10 +445,12 @@ MethodOutcome EvaluateMethod(const TruthObject& object, const TruthView& view,
   eo.mass_kg = options.mass_kg;
   eo.num_threads = options.num_threads;
   eo.inferred = options.inferred;
+  eo.inferred_friction_factor = options.inferred_friction_factor;
   const pipeline::Evaluator evaluator(prepared, gripper, eo);
   pipeline::RankOptions ro;
   ro.sampling.num_samples = options.num_samples;
   ro.seed = options.rank_seed;
+  ro.screen_approaches = options.screen_approaches;
   const pipeline::RankResult ranked = evaluator.Rank(ro);
   out.rank_s = Seconds(t0);
   out.candidates = ranked.summary.candidates;

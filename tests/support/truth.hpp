@@ -129,6 +129,10 @@ struct TruthOptions {
   double dense_spacing_m = 0.001;
   /// The view's policy for grasps touching completed surface (the truth has none).
   pipeline::InferredPolicy inferred = pipeline::InferredPolicy::kPenalize;
+  /// EvaluatorOptions::inferred_friction_factor of the view's ranking.
+  double inferred_friction_factor = pipeline::EvaluatorOptions{}.inferred_friction_factor;
+  /// RankOptions::screen_approaches of the view's ranking.
+  bool screen_approaches = true;
 };
 
 /// The true scene of a view: the mesh in {C} with the table as support plane,

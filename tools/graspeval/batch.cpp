@@ -41,6 +41,11 @@ void AddRankFlags(CLI::App* sub, RankFlags* f) {
   sub->add_option("--min-separation-rad", f->common.min_separation_rad,
                   "Rotation below which two nearby grasps are near-duplicates, radians")
       ->capture_default_str();
+  sub->add_flag("--no-approach-screen", f->common.no_approach_screen,
+                "Emit every sampled approach as a candidate. By default the sampler drops approaches whose palm "
+                "meets the points or whose open gripper reaches below the support plane (the collision check "
+                "would reject them) and tries the pair's others, so the samples go to poses that can hold; "
+                "summary.sampling.approaches_screened counts the dropped ones");
   sub->add_option("--batch", f->batch, "Manifest of inputs, one a line; -o names the output folder");
   sub->add_flag("--batch-pages", f->batch_pages,
                 "With --batch: also write each item's interactive page (about 1 MB each: three.js is embedded) "

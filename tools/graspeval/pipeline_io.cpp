@@ -572,6 +572,7 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
     ro.keep_rejected = flags.keep_rejected;
     ro.min_separation_m = flags.min_separation_m;
     ro.min_separation_rad = flags.min_separation_rad;
+    ro.screen_approaches = !flags.no_approach_screen;
     out.result = with_robust ? pipeline::RankRobust(evaluator, ro, robust, rank_by, progress) : evaluator.Rank(ro, progress);
   }
   bar.Finish();
@@ -649,7 +650,7 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
                   "%s: %ld points, %s, support plane %s, %d object cluster(s), gravity (%.3f, %.3f, %.3f) m/s^2, max grip force %.0f N\n"
                   "  read        %8.4f s\n  normals     %8.4f s\n  plane       %8.4f s\n"
                   "  completion  %8.4f s (%d of %d clusters completed, %ld inferred points)\n  scene       %8.4f s\n"
-                  "  setup       %8.4f s (object clusters)\n  sampling    %8.4f s (%ld pair searches, %ld line walks, %ld pairs)\n"
+                  "  setup       %8.4f s (object clusters)\n  sampling    %8.4f s (%ld pair searches, %ld line walks, %ld pairs, %ld approaches screened out)\n"
                   "  collision   %8.4f s (thread time; contact search included)\n  solve       %8.4f s (thread time)\n"
                   "  evaluation  %8.4f s wall, %d thread(s), %.0f candidates/s\n"
                   "  ranking     %8.4f s wall (sampling + evaluation + ordering), %.0f candidates/s\n"
@@ -659,7 +660,7 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
                   evaluator.num_object_clusters(), evaluator.gravity_mps2().x(), evaluator.gravity_mps2().y(),
                   evaluator.gravity_mps2().z(), evaluator.max_grip_force_n(), scene.read_s, prepared.timings.normals_s, prepared.timings.plane_s,
                   prepared.timings.completion_s, info.completion.value("clusters_completed", 0),
-                  info.completion.value("clusters_tried", 0), prepared.num_inferred, prepared.timings.scene_s, setup_s, s.sampling_s, s.pair_searches, s.line_walks, s.pairs_found, s.collision_s, s.solve_s, s.evaluate_wall_s, s.num_threads,
+                  info.completion.value("clusters_tried", 0), prepared.num_inferred, prepared.timings.scene_s, setup_s, s.sampling_s, s.pair_searches, s.line_walks, s.pairs_found, s.approaches_screened, s.collision_s, s.solve_s, s.evaluate_wall_s, s.num_threads,
                   s.evaluate_wall_s > 0 ? s.candidates / s.evaluate_wall_s : 0.0, s.total_s,
                   s.total_s > 0 ? s.candidates / s.total_s : 0.0, s.robust_s, write_s, out.wall_s);
     std::string report = buf;

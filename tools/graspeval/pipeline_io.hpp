@@ -96,6 +96,7 @@ struct PipelineFlags {
   double inferred_friction_factor = 0.8;     ///< penalize: mu scale for grasps with inferred contacts
   double min_separation_m = 0.01;            ///< rank: near-duplicate suppression (0 = off)
   double min_separation_rad = 0.5;
+  bool no_approach_screen = false;  ///< rank: emit every sampled approach (RankOptions::screen_approaches off)
   std::string contact_model = "soft_finger";
   double friction_coefficient = 0.5;
   double torsional_friction_coefficient_m = 0.003;

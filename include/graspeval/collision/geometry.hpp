@@ -183,6 +183,17 @@ GraspGeometry EvaluateGeometry(const Scene& scene, const MultiFingerHand& hand,
                                const Eigen::Isometry3d& X_BG, const GeometryOptions& options,
                                GeometryWorkspace& workspace);
 
+/// The cheap part of the collision stage, for screening sampled approaches:
+/// true when, at X_BG and the approach opening (options.opening_m), no box of
+/// the open gripper (grown by options.collision_margin_m) reaches below the
+/// scene's support plane and the palm box nearest the fingers (largest centre
+/// z in {G}) holds none of the object (the points of a cloud, the triangles of
+/// a mesh; options.backend). The other palm boxes, the fingers
+/// against the object and the approach sweep are left to EvaluateGeometry,
+/// which repeats these tests. Throws std::invalid_argument as EvaluateGeometry.
+bool GripperScreenClear(const Scene& scene, const ParallelJawGripper& gripper, const Eigen::Isometry3d& X_BG,
+                        const GeometryOptions& options);
+
 /// True if `box` (in {B}) overlaps the scene's object (points of a cloud,
 /// octree of a cloud with kFcl, or the mesh), ignoring the support plane.
 /// For cross-checks and benchmarks.

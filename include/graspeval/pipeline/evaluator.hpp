@@ -177,6 +177,14 @@ struct RankOptions {
   /// gripper); the Evaluator fills up_B and, when exclude_below_m is left at
   /// -infinity, the plane band from the support plane, as for the pairs.
   FingertipSamplingOptions fingertip_sampling{};
+  /// Parallel jaws: the sampler drops each approach whose palm would hold
+  /// object points or whose open gripper would reach below the support plane
+  /// (collision::GripperScreenClear, the collision stage's own box tests at
+  /// the grasp pose), and tries the pair's other approaches, so the samples
+  /// go to poses the collision stage can pass. The approaches it turned down
+  /// are RankSummary::approaches_screened. false: every approach is a
+  /// candidate. A screen given in sampling.approach_screen is used as is.
+  bool screen_approaches = true;
 };
 
 /// Counts and timings of a run.
@@ -203,6 +211,7 @@ struct RankSummary {
   /// Rank() with a parallel jaw: what the antipodal sampler spent
   /// (SamplingStats: pair searches, line walks, pairs found); 0 otherwise.
   long pair_searches = 0, line_walks = 0, pairs_found = 0;
+  long approaches_screened = 0;  ///< approaches the sampler's screen turned down (RankOptions::screen_approaches)
   double collision_s = 0.0;    ///< thread time in collision checks and contact search (summed over threads)
   double solve_s = 0.0;        ///< thread time in the mechanics (SOCPs), summed over threads
   double evaluate_wall_s = 0.0;///< wall time of the parallel evaluation

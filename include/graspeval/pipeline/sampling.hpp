@@ -15,7 +15,10 @@
 // closing axis y is the unit vector from q to p. Around y, num_approach_angles
 // approach directions z (perpendicular to y) are generated, centred on the
 // direction from the sensor towards the grasp (so the palm comes from the
-// sensor's side) and rejected when they would come from under the table.
+// sensor's side) and rejected when they would come from under the table or
+// when SamplingOptions::approach_screen turns them down (the Evaluator's: the
+// palm in the points, the open gripper under the support plane); the sampler
+// then searches further pairs, within its bound on searches.
 //
 // The line search walks the line in steps of line_radius_m through a grid of
 // cell 2 line_radius_m and stops early when no nearer q can remain: after the
@@ -29,6 +32,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -70,6 +74,15 @@ struct SamplingOptions {
   /// approaches with z . up > max_approach_up_dot (from below) are dropped.
   std::optional<Eigen::Vector3d> up_B;
   double max_approach_up_dot = 0.2;      ///< in [-1, 1]
+  /// Optional screen of each approach: called with the candidate's pose X_BG
+  /// (in {B}); an approach for which it returns false is not emitted, and the
+  /// pair's other approaches are tried. It must depend on the pose only and
+  /// be safe to call from several threads at once (it runs in the pair
+  /// searches' threads), so the candidates stay the same for any num_threads.
+  /// The Evaluator's Rank() keeps the palm off the scene's points and the
+  /// open gripper above the support plane with it
+  /// (collision::GripperScreenClear). Empty: every approach is emitted.
+  std::function<bool(const Eigen::Matrix4d& X_BG)> approach_screen;
   int num_threads = 1;                   ///< threads searching pairs (>= 1); the result does not depend on it
   /// With up_B: the support plane is up_B . p = plane_offset_m, and points with
   /// up_B . p - plane_offset_m <= exclude_below_m (table points, within the
@@ -92,11 +105,14 @@ struct Candidate {
 /// up to max_attempts_per_sample points p and walks a line from each), line
 /// walks over all searches, and the searches that found a pair. Per group
 /// (in the sampler's group order; empty without groups): its searches and the
-/// pairs they found.
+/// pairs they found. With an approach screen, the approaches it turned down.
 struct SamplingStats {
   long pair_searches = 0;
   long line_walks = 0;
   long pairs_found = 0;
+  /// Approaches of the pairs used that SamplingOptions::approach_screen
+  /// turned down (0 without a screen).
+  long approaches_screened = 0;
   std::vector<long> group_searches, group_pairs;
 };
 
