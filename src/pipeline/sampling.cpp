@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <random>
 #include <stdexcept>
@@ -612,10 +613,22 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
                          &pair_candidates[i], &pair_screened[i]);
       }
     };
+    // A throw in a worker (a screen's, or GraspPose's on a degenerate pair)
+    // is rethrown here, in the caller's thread, after every worker joined.
+    std::vector<std::exception_ptr> failed(static_cast<size_t>(threads));
+    auto guarded = [&](int t) {
+      try {
+        work(t);
+      } catch (...) {
+        failed[static_cast<size_t>(t)] = std::current_exception();
+      }
+    };
     std::vector<std::thread> pool;
-    for (int t = 1; t < threads && t < k1 - k0; ++t) pool.emplace_back(work, t);
-    work(0);
+    for (int t = 1; t < threads && t < k1 - k0; ++t) pool.emplace_back(guarded, t);
+    guarded(0);
     for (auto& th : pool) th.join();
+    for (const std::exception_ptr& e : failed)
+      if (e) std::rethrow_exception(e);
     for (long k = k0; k < k1; ++k) {
       const bool got = pairs[static_cast<size_t>(k - k0)].second >= 0;
       if (stats) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -241,6 +242,15 @@ TEST(Sampling, ApproachScreenDropsApproachesAndTheSamplerMakesUpForThem) {
       if (c.X_BG(0, 2) < 0.0) passing.push_back(c);
     ASSERT_FALSE(passing.empty());
     for (size_t i = 0; i < passing.size(); ++i) EXPECT_EQ(passing[i].X_BG, screened[i].X_BG) << i;
+  }
+  // A screen that throws: the exception reaches the caller, from any thread.
+  o.approach_screen = [](const Eigen::Matrix4d& X) {
+    if (X(0, 2) > 0.5) throw std::runtime_error("screen failed");
+    return true;
+  };
+  for (int threads : {1, 2}) {
+    o.num_threads = threads;
+    EXPECT_THROW(sampler.Sample(o, 4), std::runtime_error) << threads;
   }
   // A screen that turns every approach down: no candidate, and the sampling ends.
   o.approach_screen = [](const Eigen::Matrix4d&) { return false; };
