@@ -126,6 +126,14 @@ OrientedBox SweptBack(const OrientedBox& b, double standoff) {
   return s;
 }
 
+// GripperBoxes() lists the palm first: its boxes, or the palm mesh's bounding box.
+size_t NumPalmBoxes(const ParallelJawGripper& g) { return g.palm_boxes.empty() ? 1 : g.palm_boxes.size(); }
+
+// The opening the gripper approaches with (GeometryOptions::opening_m).
+double ApproachOpening(const ParallelJawGripper& g, const GeometryOptions& o) {
+  return o.opening_m > 0.0 ? std::min(o.opening_m, g.max_opening_m) : g.max_opening_m;
+}
+
 struct PartBox {
   OrientedBox box_G;
   GripperPart part;
@@ -487,9 +495,9 @@ bool GripperScreenClear(const Scene& scene, const ParallelJawGripper& gripper, c
   options.Validate();
   CheckPose(X_BG);
   const SceneData& s = scene.data();
-  const double w = options.opening_m > 0.0 ? std::min(options.opening_m, gripper.max_opening_m) : gripper.max_opening_m;
+  const double w = ApproachOpening(gripper, options);
   const std::vector<OrientedBox> boxes = GripperBoxes(gripper, Eigen::Isometry3d::Identity(), w);
-  const size_t n_palm = gripper.palm_boxes.empty() ? 1 : gripper.palm_boxes.size();
+  const size_t n_palm = NumPalmBoxes(gripper);
   // Every box against the plane (a few products each), then the object
   // against the palm box nearest the fingers only (largest centre z; ties: the
   // first): it is the one an object between the fingers meets first, and a
@@ -525,13 +533,13 @@ GraspGeometry EvaluateGeometry(const Scene& scene, const ParallelJawGripper& gri
   const SceneData& s = scene.data();
   GeometryWorkspace::Impl& ws = *workspace.impl_;
   GraspGeometry out;
-  const double w = options.opening_m > 0.0 ? std::min(options.opening_m, gripper.max_opening_m) : gripper.max_opening_m;
+  const double w = ApproachOpening(gripper, options);
 
   const auto t0 = Clock::now();
   std::vector<PartBox> parts;
   {
     const std::vector<OrientedBox> boxes = GripperBoxes(gripper, Eigen::Isometry3d::Identity(), w);
-    const size_t n_palm = gripper.palm_boxes.empty() ? 1 : gripper.palm_boxes.size();
+    const size_t n_palm = NumPalmBoxes(gripper);
     const size_t n_finger = 1 + gripper.finger_extra_boxes.size();
     for (size_t i = 0; i < boxes.size(); ++i) {
       const GripperPart part = i < n_palm ? GripperPart::kPalm
@@ -569,7 +577,7 @@ GraspGeometry EvaluateGeometry(const Scene& scene, const ParallelJawGripper& gri
   // The closed fingers must not end up in the support plane.
   if (s.plane) {
     const std::vector<OrientedBox> closed = GripperBoxes(gripper, Eigen::Isometry3d::Identity(), out.width_m);
-    const size_t n_palm = gripper.palm_boxes.empty() ? 1 : gripper.palm_boxes.size();
+    const size_t n_palm = NumPalmBoxes(gripper);
     for (size_t i = n_palm; i < closed.size(); ++i) {
       // Shift each finger so its pad lies at its contact depth.
       OrientedBox b = closed[i];

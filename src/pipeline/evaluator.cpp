@@ -558,11 +558,8 @@ RankResult Evaluator::Rank(const RankOptions& options, const ProgressCallback& p
   }
   UseSupportPlane(scene_, &sampling);
   if (options.screen_approaches && !sampling.approach_screen) {
-    collision::GeometryOptions screen = options_.geometry;
-    screen.Validate();
-    gripper_.Validate();
-    sampling.approach_screen = [this, screen](const Eigen::Matrix4d& X_BG) {
-      return collision::GripperScreenClear(scene_, gripper_, Eigen::Isometry3d(X_BG), screen);
+    sampling.approach_screen = [this](const Eigen::Matrix4d& X_BG) {
+      return collision::GripperScreenClear(scene_, gripper_, Eigen::Isometry3d(X_BG), options_.geometry);
     };
   }
   SamplingStats stats;

@@ -630,16 +630,17 @@ std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, 
     for (const std::exception_ptr& e : failed)
       if (e) std::rethrow_exception(e);
     for (long k = k0; k < k1; ++k) {
-      const bool got = pairs[static_cast<size_t>(k - k0)].second >= 0;
+      const size_t i = static_cast<size_t>(k - k0);
+      const bool got = pairs[i].second >= 0;
       if (stats) {
         ++stats->pair_searches;
-        stats->line_walks += pair_walks[static_cast<size_t>(k - k0)];
+        stats->line_walks += pair_walks[i];
         stats->pairs_found += got;
       }
-      const int g = pair_group[static_cast<size_t>(k - k0)];
+      const int g = pair_group[i];
       if (g < 0) continue;
       ++tries[static_cast<size_t>(g)];
-      found[static_cast<size_t>(g)] += pairs[static_cast<size_t>(k - k0)].second >= 0;
+      found[static_cast<size_t>(g)] += got;
     }
     const bool any_left = groups.empty() || reweigh();
     for (long k = k0; k < k1 && static_cast<int>(out.size()) < options.num_samples; ++k) {
