@@ -958,7 +958,7 @@ The outcome of Evaluator.rank() or .evaluate().
 grasps:   list of dicts with the keys of the command line's JSON output (rank,
           score, status, pose, width_m, object, contacts, metrics)
 summary:  dict (candidates, collision_free, scored, holding, objects,
-          objects_holding, status_counts, timings_s, input, gripper, seed, threads)
+          objects_holding, per_object, status_counts, timings_s, input, gripper, seed, threads)
 poses:    (K, 4, 4) X_BG;  scores, widths: (K,);  statuses: list of str;
 ranks:    (K,) int (0 for rejected);  objects: (K,) int (-1 when none))doc")
       .def_property_readonly("grasps",

@@ -1,5 +1,6 @@
 #include "graspeval/pipeline/evaluator.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 
@@ -153,6 +154,93 @@ collision::GraspGeometry Evaluator::EvaluateGeometry(const Eigen::Isometry3d& X_
                : collision::EvaluateGeometry(scene_, gripper_, X_BG, options_.geometry, workspace);
 }
 
+namespace {
+
+// Up: the support plane's normal, else against gravity (z of {B} without either).
+Eigen::Vector3d UpDirection(const std::optional<SupportPlane>& plane,
+                            const Eigen::Vector3d& gravity) {
+  if (plane) return plane->normal.normalized();
+  if (gravity.norm() > 0.0) return -gravity.normalized();
+  return Eigen::Vector3d::UnitZ();
+}
+
+// The distance between the lo and hi quantiles of v (nearest rank; v is reordered).
+double Extent(std::vector<double>& v, double lo, double hi) {
+  if (v.empty()) return 0.0;
+  const auto at = [&](double q) {
+    const size_t k =
+        std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5));
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+    return v[k];
+  };
+  const double a = at(lo), b = at(hi);
+  return b - a;
+}
+
+// ObjectInfo of every large cluster: widths across the narrow horizontal axis
+// and heights. max_opening_m 0: a hand (fits_stroke false).
+std::vector<ObjectInfo> DescribeObjects(const internal::ObjectClusters& c,
+                                        const std::vector<char>& large, const Eigen::Vector3d& up,
+                                        double max_opening_m) {
+  const Eigen::Vector3d e1 =
+      (std::abs(up.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY())
+          .cross(up)
+          .normalized();
+  const Eigen::Vector3d e2 = up.cross(e1);
+  const int n = c.num_clusters();
+  std::vector<std::vector<int>> members(static_cast<size_t>(n));
+  for (size_t j = 0; j < c.cluster_of_point.size(); ++j) {
+    const int l = c.cluster_of_point[j];
+    if (l >= 0 && large[static_cast<size_t>(l)])
+      members[static_cast<size_t>(l)].push_back(static_cast<int>(j));
+  }
+  std::vector<ObjectInfo> out;
+  for (int l = 0; l < n; ++l) {
+    if (!large[static_cast<size_t>(l)]) continue;
+    const std::vector<int>& m = members[static_cast<size_t>(l)];
+    ObjectInfo o;
+    o.object = l;
+    o.points = static_cast<int>(m.size());
+    o.centroid_B = c.centroids[static_cast<size_t>(l)];
+    // At most kMaxPoints of them, evenly strided: the extents are quantiles.
+    constexpr size_t kMaxPoints = 1000;
+    const size_t stride = std::max<size_t>(1, (m.size() + kMaxPoints - 1) / kMaxPoints);
+    std::vector<Eigen::Vector2d> flat;
+    std::vector<double> vertical;
+    for (size_t k = 0; k < m.size(); k += stride) {
+      const Eigen::Vector3d p = c.object_points.col(m[k]);
+      flat.emplace_back(p.dot(e1), p.dot(e2));
+      vertical.push_back(p.dot(up));
+    }
+    // The narrowest horizontal extent: directions 15 degrees apart, then 3
+    // degrees apart around the best (within 1.5 degrees of the narrowest axis:
+    // at most 2.6% of the length added).
+    std::vector<double> across(flat.size());
+    const auto extent_at = [&](double t) {
+      const Eigen::Vector2d dir(std::cos(t), std::sin(t));
+      for (size_t k = 0; k < flat.size(); ++k) across[k] = flat[k].dot(dir);
+      return Extent(across, 0.02, 0.98);
+    };
+    double best_t = 0.0;
+    o.width_m = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 12; ++a) {
+      const double t = a * M_PI / 12.0, w = extent_at(t);
+      if (w < o.width_m) {
+        o.width_m = w;
+        best_t = t;
+      }
+    }
+    for (const int a : {-2, -1, 1, 2})
+      o.width_m = std::min(o.width_m, extent_at(best_t + a * M_PI / 60.0));
+    o.height_m = Extent(vertical, 0.02, 0.98);
+    o.fits_stroke = max_opening_m > 0.0 && o.width_m <= max_opening_m;
+    out.push_back(o);
+  }
+  return out;
+}
+
+}  // namespace
+
 void Evaluator::Init(const std::vector<std::uint8_t>* observed) {
   options_.Validate();
   if (points_.cols() != normals_.cols())
@@ -175,6 +263,8 @@ void Evaluator::Init(const std::vector<std::uint8_t>* observed) {
       large_cluster_[static_cast<size_t>(l)] = 1;
       ++num_large_clusters_;
     }
+  objects_ = DescribeObjects(clusters, large_cluster_, UpDirection(plane, gravity_),
+                             hand_ ? 0.0 : gripper_.max_opening_m);
   cluster_centroids_ = std::move(clusters.centroids);
   object_observed_.assign(clusters.input_index.size(), 1);
   if (observed) {
@@ -471,6 +561,29 @@ RankResult Evaluator::Run(const std::vector<Eigen::Matrix4d>& poses, int top_k, 
         holds[static_cast<size_t>(r.object)] = 1;
     s.objects = num_large_clusters_;
     for (const char h : holds) s.objects_holding += h;
+    // Per object: its scored candidates, holding ones, and those closing across it.
+    std::vector<int> slot(cluster_centroids_.size(), -1);
+    for (size_t k = 0; k < objects_.size(); ++k) {
+      slot[static_cast<size_t>(objects_[k].object)] = static_cast<int>(k);
+      ObjectSummary o;
+      o.info = objects_[k];
+      s.per_object.push_back(o);
+    }
+    const Eigen::Vector3d up = UpDirection(scene_.support_plane(), gravity_);
+    const double sin_max_tilt = std::sin(M_PI / 6.0);
+    for (const GraspResult& r : kept) {
+      if (r.object < 0 || static_cast<size_t>(r.object) >= slot.size() ||
+          slot[static_cast<size_t>(r.object)] < 0)
+        continue;
+      ObjectSummary& o = s.per_object[static_cast<size_t>(slot[static_cast<size_t>(r.object)])];
+      if (r.status == GraspStatus::kOk || r.status == GraspStatus::kSolverFailed ||
+          r.status == GraspStatus::kCannotHold)
+        ++o.scored;
+      if (r.status != GraspStatus::kOk) continue;
+      ++o.holding;
+      const Eigen::Vector3d closing = r.X_BG.block<3, 1>(0, 1);
+      if (std::abs(closing.dot(up)) <= sin_max_tilt * closing.norm()) ++o.holding_across;
+    }
   }
   SortAndRank(&kept);
   std::vector<GraspResult>& grasps = out.grasps;

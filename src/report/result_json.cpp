@@ -90,6 +90,28 @@ nlohmann::json GraspJson(const pipeline::GraspResult& g) {
   return j;
 }
 
+namespace {
+
+// One entry per object: its size beside what the run found on it.
+nlohmann::json PerObjectJson(const pipeline::RankSummary& s) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const pipeline::ObjectSummary& o : s.per_object) {
+    const pipeline::ObjectInfo& d = o.info;
+    out.push_back({{"object", d.object},
+                   {"points", d.points},
+                   {"centroid_m", {d.centroid_B.x(), d.centroid_B.y(), d.centroid_B.z()}},
+                   {"width_m", d.width_m},
+                   {"height_m", d.height_m},
+                   {"fits_stroke", d.fits_stroke},
+                   {"scored", o.scored},
+                   {"holding", o.holding},
+                   {"holding_across", o.holding_across}});
+  }
+  return out;
+}
+
+}  // namespace
+
 nlohmann::json SummaryJson(const pipeline::RankSummary& s, const RunInfo& info) {
   nlohmann::json counts = nlohmann::json::object();
   for (int k = 0; k < pipeline::kNumGraspStatuses; ++k)
@@ -104,8 +126,13 @@ nlohmann::json SummaryJson(const pipeline::RankSummary& s, const RunInfo& info) 
       {"duplicates", s.duplicates},
       {"objects", s.objects},
       {"objects_holding", s.objects_holding},
+      {"per_object", PerObjectJson(s)},
       {"status_counts", counts},
-      {"sampling", {{"pair_searches", s.pair_searches}, {"line_walks", s.line_walks}, {"pairs_found", s.pairs_found}, {"approaches_screened", s.approaches_screened}}},
+      {"sampling",
+       {{"pair_searches", s.pair_searches},
+        {"line_walks", s.line_walks},
+        {"pairs_found", s.pairs_found},
+        {"approaches_screened", s.approaches_screened}}},
       {"completion", info.completion.is_null() ? nlohmann::json::object() : info.completion},
       {"timings_s",
        {{"read", info.read_s},

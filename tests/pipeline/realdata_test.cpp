@@ -86,6 +86,30 @@ TEST_P(RealRecording, RanksWithContactsOnTheSurfaceAndNoneOnThePlane) {
     EXPECT_GT(r.summary.candidates, 0) << rec.name << ": " << r.summary.BriefReport();
     EXPECT_GT(r.summary.holding, 0) << rec.name << ": " << r.summary.BriefReport();
   }
+  // The per-object summary recounts the ranked list (keep_rejected lists
+  // every candidate; near-duplicates are the only holding grasps left out).
+  ASSERT_EQ(r.summary.per_object.size(), ev.objects().size());
+  int listed_holding_on_objects = 0, summed_holding = 0, summed_across = 0;
+  for (const pipeline::GraspResult& g : r.grasps)
+    listed_holding_on_objects += g.status == pipeline::GraspStatus::kOk && g.object >= 0;
+  for (const pipeline::ObjectSummary& o : r.summary.per_object) {
+    EXPECT_LE(o.holding_across, o.holding) << rec.name;
+    EXPECT_LE(o.holding, o.scored) << rec.name;
+    EXPECT_GT(o.info.points, 0) << rec.name;
+    EXPECT_TRUE(std::isfinite(o.info.width_m) && o.info.width_m >= 0.0) << rec.name;
+    summed_holding += o.holding;
+    summed_across += o.holding_across;
+  }
+  EXPECT_GE(summed_holding, listed_holding_on_objects) << rec.name;
+  EXPECT_LE(summed_holding, listed_holding_on_objects + r.summary.duplicates) << rec.name;
+  if (std::string(rec.name) == "krylon_object") {
+    // A fused can without a support plane: gravity along the camera's y, and
+    // holding grasps close at every tilt, so only some close across it.
+    ASSERT_EQ(r.summary.per_object.size(), 1u);
+    EXPECT_GT(summed_across, 3);
+    EXPECT_LT(summed_across, summed_holding);
+    EXPECT_TRUE(r.summary.per_object[0].info.fits_stroke);
+  }
   int checked = 0;
   for (const pipeline::GraspResult& g : r.grasps) {
     if (g.contacts.empty() || checked > 40) continue;

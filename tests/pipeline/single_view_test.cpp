@@ -499,5 +499,69 @@ TEST(SingleView, SegmentedCanGetsGraspsAcrossItsSilhouettes) {
   EXPECT_EQ(r.summary.objects_holding, 1);
 }
 
+// The summary's per-object entries: the object's size (width across its
+// narrow horizontal axis, height) and what the run found on it.
+struct PerObjectCase {
+  const char* name;
+  pipeline::GeneratedScene scene;
+  double width_m, height_m;
+  bool fits;
+};
+
+TEST(SingleView, PerObjectSummaryGivesEachObjectsSizeAndItsHoldingGrasps) {
+  pipeline::CylinderOnTableOptions can;
+  pipeline::BoxOnTableOptions narrow;
+  pipeline::BoxOnTableOptions wide;
+  wide.half_extents_m = Eigen::Vector3d(0.06, 0.07, 0.05);  // 12 cm across its narrow side
+  const std::vector<PerObjectCase> cases = {
+      {"can", pipeline::MakeCylinderOnTable(can), 0.06, 0.12, true},
+      {"narrow box", pipeline::MakeBoxOnTable(narrow), 0.05, 0.12, true},
+      {"wide box", pipeline::MakeBoxOnTable(wide), 0.12, 0.10, false},
+  };
+  for (const PerObjectCase& c : cases) {
+    SCOPED_TRACE(c.name);
+    pipeline::EvaluatorOptions eo;
+    eo.num_threads = 2;
+    const pipeline::Evaluator evaluator(pipeline::PrepareScene(c.scene.cloud),
+                                        collision::GripperPreset("franka_panda"), eo);
+    ASSERT_EQ(evaluator.objects().size(), 1u);
+    const pipeline::ObjectInfo& o = evaluator.objects()[0];
+    // Within a centimetre: the completed hidden side and the table band.
+    EXPECT_NEAR(o.width_m, c.width_m, 0.01);
+    EXPECT_NEAR(o.height_m, c.height_m, 0.01);
+    EXPECT_EQ(o.fits_stroke, c.fits);
+    EXPECT_LT((o.centroid_B - c.scene.object_center_B).norm(), 0.03);
+    pipeline::RankOptions ro;
+    ro.sampling.num_samples = 500;
+    ro.top_k = 0;
+    ro.min_separation_m = 0.0;  // list every holding grasp
+    const pipeline::RankResult r = evaluator.Rank(ro);
+    ASSERT_EQ(r.summary.per_object.size(), 1u);
+    const pipeline::ObjectSummary& s = r.summary.per_object[0];
+    EXPECT_EQ(s.info.object, o.object);
+    // Every holding grasp lies on the one object; count them again here.
+    int holding = 0, across = 0, scored = 0;
+    for (const pipeline::GraspResult& g : r.grasps) {
+      if (g.object != o.object) continue;
+      const bool ok = g.status == pipeline::GraspStatus::kOk;
+      scored += ok || g.status == pipeline::GraspStatus::kCannotHold ||
+                g.status == pipeline::GraspStatus::kSolverFailed;
+      holding += ok;
+      const Eigen::Vector3d y = g.X_BG.block<3, 1>(0, 1);
+      across += ok && std::abs(y.dot(c.scene.table_normal_B)) <= 0.5;
+    }
+    EXPECT_EQ(s.holding, r.summary.holding);
+    EXPECT_EQ(s.holding, holding);
+    EXPECT_EQ(s.holding_across, across);
+    EXPECT_LE(s.scored, r.summary.scored);
+    EXPECT_GE(s.scored, holding);
+    if (c.fits) {
+      EXPECT_GE(s.holding_across, 3) << r.summary.BriefReport();
+    } else {
+      EXPECT_EQ(s.holding, 0) << "a 12 cm side does not fit the 8 cm stroke";
+    }
+  }
+}
+
 }  // namespace
 }  // namespace graspeval::test

@@ -669,6 +669,31 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
       if (s.status_counts[k] > 0)
         report += " " + std::string(pipeline::ToString(static_cast<pipeline::GraspStatus>(k))) + " " + std::to_string(s.status_counts[k]);
     report += "\n";
+    // Per object, largest first, the ones with scored candidates or of a
+    // graspable size before the rest (at most 12 lines).
+    if (!s.per_object.empty()) {
+      std::vector<const pipeline::ObjectSummary*> order;
+      for (const pipeline::ObjectSummary& o : s.per_object) order.push_back(&o);
+      std::stable_sort(order.begin(), order.end(),
+                       [](const pipeline::ObjectSummary* a, const pipeline::ObjectSummary* b) {
+                         return a->info.points > b->info.points;
+                       });
+      report +=
+          "  objects (largest first): id points width_mm height_mm fits scored holding across\n";
+      const size_t shown = std::min<size_t>(order.size(), 12);
+      for (size_t k = 0; k < shown; ++k) {
+        const pipeline::ObjectSummary& o = *order[k];
+        char line[200];
+        std::snprintf(line, sizeof(line), "    %4d %7d %6.0f %6.0f   %s %6d %6d %6d\n",
+                      o.info.object, o.info.points, 1000.0 * o.info.width_m,
+                      1000.0 * o.info.height_m, o.info.fits_stroke ? "yes" : " no", o.scored,
+                      o.holding, o.holding_across);
+        report += line;
+      }
+      if (order.size() > shown)
+        report += "    ... " + std::to_string(order.size() - shown) +
+                  " smaller object(s) in summary.per_object\n";
+    }
     if (out.html_bytes > 0)
       report += "  html page   " + std::to_string(out.html_bytes) + " bytes, " +
                 std::to_string(out.html_points) + " points\n";

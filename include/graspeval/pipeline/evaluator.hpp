@@ -187,6 +187,35 @@ struct RankOptions {
   bool screen_approaches = true;
 };
 
+/// One object the samples are shared among (Evaluator::objects()): a cluster
+/// of at least Evaluator::kMinSampledObjectPoints points off the support plane.
+struct ObjectInfo {
+  int object = -1;  ///< its cluster label, as in GraspResult::object
+  int points = 0;   ///< its points, completed surface included
+  Eigen::Vector3d centroid_B = Eigen::Vector3d::Zero();
+  /// Its width across its narrow horizontal axis, metres: the smallest 2nd to
+  /// 98th percentile extent of its points along a horizontal direction (in the
+  /// support plane, else normal to gravity), searched 15 then 3 degrees apart
+  /// on at most 1,000 points, evenly strided. A single view sees one side:
+  /// without completion the width along the line of sight is what the sensor saw.
+  double width_m = 0.0;
+  double height_m = 0.0;  ///< the same extent along the vertical, metres
+  /// Parallel jaw: width_m is at most the gripper's max_opening_m. False for a hand.
+  bool fits_stroke = false;
+};
+
+/// What one run found on one object (RankSummary::per_object).
+struct ObjectSummary {
+  ObjectInfo info;  ///< the object (Evaluator::objects())
+  /// Candidates scored on it: both fingers touch and the first contact lies
+  /// on it (GraspResult::object; candidates rejected earlier have no object).
+  int scored = 0;
+  int holding = 0;  ///< of them, holding
+  /// Of the holding ones, those that close across the object: closing axis
+  /// within 30 degrees of the horizontal plane (from the side or from above).
+  int holding_across = 0;
+};
+
 /// Counts and timings of a run.
 struct RankSummary {
   int candidates = 0;          ///< candidates sampled or given
@@ -200,6 +229,8 @@ struct RankSummary {
   /// those of them with at least one holding grasp among the candidates.
   int objects = 0;
   int objects_holding = 0;
+  /// Per object, in the order of Evaluator::objects().
+  std::vector<ObjectSummary> per_object;
   int status_counts[kNumGraspStatuses] = {};   ///< per GraspStatus, indexed by its value
   /// Holding grasps left out of the ranked list as near-duplicates of a better
   /// one (RankOptions::min_separation_m); they still count in `holding`.
@@ -310,6 +341,8 @@ class Evaluator {
   /// Object clusters of at least kMinSampledObjectPoints points: the objects
   /// that share the samples and that RankSummary::objects counts.
   int num_objects() const { return num_large_clusters_; }
+  /// Those objects, by ascending label.
+  const std::vector<ObjectInfo>& objects() const { return objects_; }
   static constexpr int kMinSampledObjectPoints = 50;
 
   /// The gripper's boxes at each ranked grasp (for pictures), at the contact
@@ -342,6 +375,7 @@ class Evaluator {
   Eigen::Vector3d viewpoint_;
   Eigen::Vector3d gravity_;
   double max_grip_force_n_ = 100.0;
+  std::vector<ObjectInfo> objects_;
   Eigen::Matrix3Xd object_points_;               // finite points off the support plane
   std::vector<int> cluster_of_point_;            // per object point
   std::vector<std::uint8_t> object_observed_;    // per object point: seen by the sensor
