@@ -10,7 +10,10 @@
 #include "graspeval/perception/sampling.hpp"
 #include "pipeline/clusters.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
+#include <unordered_set>
 #include <atomic>
 #include <exception>
 #include <mutex>
@@ -64,6 +67,31 @@ std::optional<collision::SupportPlane> DetectSupport(const Cloud& cloud,
       static_cast<double>(plane.inliers.size()) < o.plane_min_inlier_fraction * finite)
     return std::nullopt;
   const collision::SupportPlane sp = perception::SupportFromPlaneResult(plane);
+  // Points below the plane count against it only under its inliers' footprint
+  // (cells of kFootprintCellM on the plane, grown by one): a segmented
+  // object's face has the rest of the object behind it, while a table seen
+  // with the room beyond its edge has the room below its extension, outside
+  // the footprint.
+  constexpr double kFootprintCellM = 0.02;
+  const Eigen::Vector3d e1 =
+      (std::abs(sp.normal.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY())
+          .cross(sp.normal)
+          .normalized();
+  const Eigen::Vector3d e2 = sp.normal.cross(e1);
+  const auto cell_key = [&](const Eigen::Vector3d& p, int di, int dj) {
+    const auto i = static_cast<std::int64_t>(std::floor(p.dot(e1) / kFootprintCellM)) + di;
+    const auto j = static_cast<std::int64_t>(std::floor(p.dot(e2) / kFootprintCellM)) + dj;
+    return (static_cast<std::uint64_t>(i) << 32) ^ static_cast<std::uint64_t>(j & 0xffffffff);
+  };
+  std::unordered_set<std::uint64_t> footprint;
+  footprint.reserve(plane.inliers.size() / 4 + 16);
+  for (const Eigen::Index i : plane.inliers) footprint.insert(cell_key(cloud.points.col(i), 0, 0));
+  const auto under_footprint = [&](const Eigen::Vector3d& p) {
+    for (int di = -1; di <= 1; ++di)
+      for (int dj = -1; dj <= 1; ++dj)
+        if (footprint.count(cell_key(p, di, dj))) return true;
+    return false;
+  };
   long above = 0, below = 0;
   for (Eigen::Index i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3d p = cloud.points.col(i);
@@ -71,7 +99,7 @@ std::optional<collision::SupportPlane> DetectSupport(const Cloud& cloud,
     const double h = sp.Height(p);
     if (h > 2.0 * o.plane_ransac_distance_m)
       ++above;
-    else if (h < -2.0 * o.plane_ransac_distance_m)
+    else if (h < -2.0 * o.plane_ransac_distance_m && under_footprint(p))
       ++below;
   }
   if (above < 30 || above < 4 * below) return std::nullopt;

@@ -233,6 +233,48 @@ TEST(PrepareScene, FindsTheTableAndRefusesASegmentedObjectsFace) {
   EXPECT_GT(can.silhouette_corrected, 0);
 }
 
+// A table seen from above with the room past its far edge: the room's floor
+// lies below the table plane's extension but outside its footprint, so the
+// table is still the support; the same points under the table (a segmented
+// object's face has the object behind it) turn the plane down.
+TEST(PrepareScene, PointsBelowThePlaneCountOnlyUnderItsFootprint) {
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i <= 80; ++i)  // the table, y = 0.3 (camera y is down)
+    for (int k = 0; k <= 80; ++k) pts.emplace_back(-0.2 + 0.005 * i, 0.3, 0.6 + 0.005 * k);
+  for (int a = 0; a < 36; ++a)  // a can on it, 3 cm radius, 10 cm tall
+    for (int h = 1; h <= 20; ++h) {
+      const double t = a * M_PI / 18.0;
+      pts.emplace_back(0.03 * std::cos(t), 0.3 - 0.005 * h, 0.8 + 0.03 * std::sin(t));
+    }
+  const size_t table_and_can = pts.size();
+  Cloud room = [&] {
+    std::vector<Eigen::Vector3d> p = pts;
+    for (int i = 0; i < 40; ++i)  // the floor past the table's far edge, 45 cm lower
+      for (int k = 0; k < 45; ++k) p.emplace_back(-0.4 + 0.02 * i, 0.75, 1.1 + 0.02 * k);
+    Cloud c;
+    c.points.resize(3, Eigen::Index(p.size()));
+    for (size_t j = 0; j < p.size(); ++j) c.points.col(Eigen::Index(j)) = p[j];
+    return c;
+  }();
+  ASSERT_GT(room.size() - Eigen::Index(table_and_can), 720);  // more below than the can has above
+  pipeline::PrepareOptions po;
+  po.completion.method = perception::CompletionMethod::kNone;
+  const pipeline::PreparedScene with_room = pipeline::PrepareScene(room, po);
+  ASSERT_TRUE(with_room.support_plane.has_value());
+  EXPECT_GT(with_room.support_plane->normal.dot(-Eigen::Vector3d::UnitY()), 0.999);
+  EXPECT_NEAR(with_room.support_plane->offset_m, -0.3, 0.003);
+
+  Cloud under = room;
+  under.points.conservativeResize(3, Eigen::Index(table_and_can) + 400);
+  for (int i = 0; i < 20; ++i)  // now under the table instead: 5 cm below it
+    for (int k = 0; k < 20; ++k)
+      under.points.col(Eigen::Index(table_and_can) + 20 * i + k) =
+          Eigen::Vector3d(-0.15 + 0.015 * i, 0.35, 0.65 + 0.015 * k);
+  const pipeline::PreparedScene with_under = pipeline::PrepareScene(under, po);
+  EXPECT_FALSE(with_under.support_plane.has_value())
+      << "400 points under the plane, 720 above: not a support";
+}
+
 TEST(PrepareScene, RejectsAViewpointInsideTheSceneAndTooFewPoints) {
   Eigen::Matrix3Xd truth;
   const Cloud can = Segmented(Can(false), &truth);

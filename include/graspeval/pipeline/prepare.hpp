@@ -13,6 +13,7 @@
 //        organized or not
 //     -> the support plane (table, floor): the dominant RANSAC plane, accepted
 //        when it holds enough of the points and the rest stand on its sensor side
+//        (below it counts only under its inliers' footprint)
 //     -> shape completion on single views: each object cluster (points off the
 //        plane band, Euclidean clusters) gets its hidden side from a fitted
 //        primitive or a visibility-checked mirror (perception::CompleteCluster);
