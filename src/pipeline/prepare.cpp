@@ -13,7 +13,6 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
-#include <unordered_set>
 #include <atomic>
 #include <exception>
 #include <mutex>
@@ -68,29 +67,46 @@ std::optional<collision::SupportPlane> DetectSupport(const Cloud& cloud,
     return std::nullopt;
   const collision::SupportPlane sp = perception::SupportFromPlaneResult(plane);
   // Points below the plane count against it only under its inliers' footprint
-  // (cells of kFootprintCellM on the plane, grown by one): a segmented
-  // object's face has the rest of the object behind it, while a table seen
-  // with the room beyond its edge has the room below its extension, outside
-  // the footprint.
+  // (cells of at least kFootprintCellM on the plane, grown by one): a
+  // segmented object's face has the rest of the object behind it, while a
+  // table seen with the room beyond its edge has the room below its
+  // extension, outside the footprint. A dense bitmap over the inliers' bounds.
   constexpr double kFootprintCellM = 0.02;
+  constexpr double kMaxFootprintCells = 1 << 22;
   const Eigen::Vector3d e1 =
       (std::abs(sp.normal.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY())
           .cross(sp.normal)
           .normalized();
   const Eigen::Vector3d e2 = sp.normal.cross(e1);
-  const auto cell_key = [&](const Eigen::Vector3d& p, int di, int dj) {
-    const auto i = static_cast<std::int64_t>(std::floor(p.dot(e1) / kFootprintCellM)) + di;
-    const auto j = static_cast<std::int64_t>(std::floor(p.dot(e2) / kFootprintCellM)) + dj;
-    return (static_cast<std::uint64_t>(i) << 32) ^ static_cast<std::uint64_t>(j & 0xffffffff);
+  double u0 = std::numeric_limits<double>::infinity(), v0 = u0, u1 = -u0, v1 = -u0;
+  for (const Eigen::Index i : plane.inliers) {
+    const Eigen::Vector3d p = cloud.points.col(i);
+    u0 = std::min(u0, p.dot(e1)), u1 = std::max(u1, p.dot(e1));
+    v0 = std::min(v0, p.dot(e2)), v1 = std::max(v1, p.dot(e2));
+  }
+  double cell = kFootprintCellM;
+  while (((u1 - u0) / cell + 3.0) * ((v1 - v0) / cell + 3.0) > kMaxFootprintCells) cell *= 2.0;
+  // One cell of margin on each side for the growing.
+  const long nu = static_cast<long>((u1 - u0) / cell) + 3, nv = static_cast<long>((v1 - v0) / cell) + 3;
+  const auto cell_of = [&](const Eigen::Vector3d& p, long* iu, long* iv) {
+    const double fu = std::floor((p.dot(e1) - u0) / cell) + 1.0, fv = std::floor((p.dot(e2) - v0) / cell) + 1.0;
+    if (!(fu >= 0.0 && fu < static_cast<double>(nu) && fv >= 0.0 && fv < static_cast<double>(nv))) return false;
+    *iu = static_cast<long>(fu), *iv = static_cast<long>(fv);
+    return true;
   };
-  std::unordered_set<std::uint64_t> footprint;
-  footprint.reserve(plane.inliers.size() / 4 + 16);
-  for (const Eigen::Index i : plane.inliers) footprint.insert(cell_key(cloud.points.col(i), 0, 0));
+  std::vector<std::uint8_t> footprint(static_cast<size_t>(nu * nv), 0);
+  for (const Eigen::Index i : plane.inliers) {
+    long iu = 0, iv = 0;
+    if (!cell_of(cloud.points.col(i), &iu, &iv)) continue;
+    for (long du = -1; du <= 1; ++du)
+      for (long dv = -1; dv <= 1; ++dv) {
+        const long a = iu + du, b = iv + dv;
+        if (a >= 0 && a < nu && b >= 0 && b < nv) footprint[static_cast<size_t>(a * nv + b)] = 1;
+      }
+  }
   const auto under_footprint = [&](const Eigen::Vector3d& p) {
-    for (int di = -1; di <= 1; ++di)
-      for (int dj = -1; dj <= 1; ++dj)
-        if (footprint.count(cell_key(p, di, dj))) return true;
-    return false;
+    long iu = 0, iv = 0;
+    return cell_of(p, &iu, &iv) && footprint[static_cast<size_t>(iu * nv + iv)] != 0;
   };
   long above = 0, below = 0;
   for (Eigen::Index i = 0; i < cloud.size(); ++i) {

@@ -669,8 +669,7 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
       if (s.status_counts[k] > 0)
         report += " " + std::string(pipeline::ToString(static_cast<pipeline::GraspStatus>(k))) + " " + std::to_string(s.status_counts[k]);
     report += "\n";
-    // Per object, largest first, the ones with scored candidates or of a
-    // graspable size before the rest (at most 12 lines).
+    // Per object, largest first (at most 12 lines).
     if (!s.per_object.empty()) {
       std::vector<const pipeline::ObjectSummary*> order;
       for (const pipeline::ObjectSummary& o : s.per_object) order.push_back(&o);
