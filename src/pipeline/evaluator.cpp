@@ -676,12 +676,28 @@ RankResult Evaluator::Rank(const RankOptions& options, const ProgressCallback& p
     };
   }
   SamplingStats stats;
-  const std::vector<Candidate> candidates = sampler_->Matches(sampling)
-                                                ? sampler_->Sample(sampling, options.seed, &stats)
-                                                : AntipodalSampler(points_, normals_, sampling, &cluster_of_input_,
-                                                                   kMinSampledObjectPoints)
-                                                      .Sample(sampling, options.seed, &stats);
+  std::optional<AntipodalSampler> own;
+  if (!sampler_->Matches(sampling))
+    own.emplace(points_, normals_, sampling, &cluster_of_input_, kMinSampledObjectPoints);
+  const AntipodalSampler& sampler = own ? *own : *sampler_;
+  const std::vector<Candidate> candidates = sampler.Sample(sampling, options.seed, &stats);
   RankResult out = RankCandidates(candidates, Seconds(t0, Clock::now()), options, progress);
+  // The sampler's spending per object (its groups are the clusters).
+  const std::vector<int>& labels = sampler.group_labels();
+  for (ObjectSummary& o : out.summary.per_object) {
+    if (stats.group_searches.empty()) {  // one group held every point
+      if (labels.size() == 1 && labels[0] == o.info.object) {
+        o.pair_searches = stats.pair_searches;
+        o.pairs_found = stats.pairs_found;
+      }
+      continue;
+    }
+    for (size_t g = 0; g < labels.size() && g < stats.group_searches.size(); ++g) {
+      if (labels[g] != o.info.object) continue;
+      o.pair_searches = stats.group_searches[g];
+      o.pairs_found = stats.group_pairs[g];
+    }
+  }
   out.summary.pair_searches = stats.pair_searches;
   out.summary.line_walks = stats.line_walks;
   out.summary.pairs_found = stats.pairs_found;

@@ -140,6 +140,7 @@ struct AntipodalSampler::Index {
   // With groups: the indexed points of each group that may be drawn as p (the
   // sorted positions), one list a group; empty without groups.
   std::vector<std::vector<int>> group_members;
+  std::vector<int> group_labels;  // per group: its label in the caller's `groups`
 
   // The key of a cell within the bounds: its coordinates counted from
   // cell_min, x slowest and z fastest (so sorting by key sorts by x, y, z; the
@@ -315,10 +316,13 @@ AntipodalSampler::AntipodalSampler(PointsView points, NormalsView normals,
       const int g = (*groups)[static_cast<size_t>(index->original[k])];
       if (g >= 0) members[static_cast<size_t>(g)].push_back(static_cast<int>(k));
     }
-    for (auto& list : members)
-      if (static_cast<int>(list.size()) >= min_group_points)
-        index->group_members.push_back(std::move(list));
+    for (size_t g = 0; g < members.size(); ++g)
+      if (static_cast<int>(members[g].size()) >= min_group_points) {
+        index->group_members.push_back(std::move(members[g]));
+        index->group_labels.push_back(static_cast<int>(g));
+      }
     // One group holding every point shares nothing: draw as without groups.
+    // group_labels keeps that group's label: every search is on it.
     if (index->group_members.size() == 1 && index->group_members[0].size() == m)
       index->group_members.clear();
   }
@@ -364,6 +368,7 @@ bool AntipodalSampler::Matches(const SamplingOptions& o) const {
 int AntipodalSampler::num_indexed() const { return static_cast<int>(index_->position.size()); }
 
 int AntipodalSampler::num_groups() const { return static_cast<int>(index_->group_members.size()); }
+const std::vector<int>& AntipodalSampler::group_labels() const { return index_->group_labels; }
 
 std::vector<Candidate> AntipodalSampler::Sample(const SamplingOptions& options, std::uint64_t seed,
                                                 SamplingStats* stats) const {

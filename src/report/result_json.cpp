@@ -103,6 +103,8 @@ nlohmann::json PerObjectJson(const pipeline::RankSummary& s) {
                    {"width_m", d.width_m},
                    {"height_m", d.height_m},
                    {"fits_stroke", d.fits_stroke},
+                   {"pair_searches", o.pair_searches},
+                   {"pairs_found", o.pairs_found},
                    {"scored", o.scored},
                    {"holding", o.holding},
                    {"holding_across", o.holding_across}});

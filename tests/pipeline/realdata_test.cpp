@@ -90,6 +90,7 @@ TEST_P(RealRecording, RanksWithContactsOnTheSurfaceAndNoneOnThePlane) {
   // every candidate; near-duplicates are the only holding grasps left out).
   ASSERT_EQ(r.summary.per_object.size(), ev.objects().size());
   int listed_holding_on_objects = 0, summed_holding = 0, summed_across = 0;
+  long summed_searches = 0, summed_pairs = 0;
   for (const pipeline::GraspResult& g : r.grasps)
     listed_holding_on_objects += g.status == pipeline::GraspStatus::kOk && g.object >= 0;
   for (const pipeline::ObjectSummary& o : r.summary.per_object) {
@@ -99,7 +100,15 @@ TEST_P(RealRecording, RanksWithContactsOnTheSurfaceAndNoneOnThePlane) {
     EXPECT_TRUE(std::isfinite(o.info.width_m) && o.info.width_m >= 0.0) << rec.name;
     summed_holding += o.holding;
     summed_across += o.holding_across;
+    EXPECT_LE(o.pairs_found, o.pair_searches) << rec.name;
+    summed_searches += o.pair_searches;
+    summed_pairs += o.pairs_found;
   }
+  // Searches are drawn on the objects (and on smaller clusters the summary
+  // does not list): never more than the sampler's total.
+  EXPECT_LE(summed_searches, r.summary.pair_searches) << rec.name;
+  EXPECT_LE(summed_pairs, r.summary.pairs_found) << rec.name;
+  if (r.summary.pair_searches > 0 && !ev.objects().empty()) EXPECT_GT(summed_searches, 0) << rec.name;
   EXPECT_GE(summed_holding, listed_holding_on_objects) << rec.name;
   EXPECT_LE(summed_holding, listed_holding_on_objects + r.summary.duplicates) << rec.name;
   if (std::string(rec.name) == "krylon_object") {

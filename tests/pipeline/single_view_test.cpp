@@ -597,6 +597,10 @@ TEST(SingleView, PerObjectSummaryGivesEachObjectsSizeAndItsHoldingGrasps) {
     EXPECT_EQ(s.holding_across, across);
     EXPECT_LE(s.scored, r.summary.scored);
     EXPECT_GE(s.scored, holding);
+    // The one object took every pair search.
+    EXPECT_EQ(s.pair_searches, r.summary.pair_searches);
+    EXPECT_EQ(s.pairs_found, r.summary.pairs_found);
+    EXPECT_GT(s.pair_searches, 0);
     if (c.fits) {
       EXPECT_GE(s.holding_across, 3) << r.summary.BriefReport();
     } else {

@@ -172,13 +172,15 @@ def test_summary_per_object(box_evaluator):
     r = box_evaluator.rank(num_samples=300, top_k=0, seed=3, min_separation_m=0.0)
     objects = r.summary["per_object"]
     assert len(objects) == r.summary["objects"] >= 1
-    keys = {"object", "points", "centroid_m", "width_m", "height_m", "fits_stroke", "scored", "holding", "holding_across"}
+    keys = {"object", "points", "centroid_m", "width_m", "height_m", "fits_stroke", "pair_searches", "pairs_found",
+            "scored", "holding", "holding_across"}
     assert all(set(o) == keys for o in objects)
     # Every listed grasp (no near-duplicates left out) is on one of the objects.
     for o in objects:
         on = [g for g in r.grasps if g.get("object") == o["object"]]
         assert o["holding"] == len(on)
         assert 0 <= o["holding_across"] <= o["holding"] <= o["scored"]
+        assert 0 <= o["pairs_found"] <= o["pair_searches"] <= r.summary["sampling"]["pair_searches"]
         assert o["width_m"] > 0 and o["height_m"] > 0 and len(o["centroid_m"]) == 3
     assert sum(o["holding"] for o in objects) == r.summary["holding"]
 

@@ -678,15 +678,16 @@ RunOutcome RunPipeline(const PipelineFlags& flags, const SceneInput& input, cons
                          return a->info.points > b->info.points;
                        });
       report +=
-          "  objects (largest first): id points width_mm height_mm fits scored holding across\n";
+          "  objects (largest first): id points width_mm height_mm fits searches pairs scored holding "
+          "across\n";
       const size_t shown = std::min<size_t>(order.size(), 12);
       for (size_t k = 0; k < shown; ++k) {
         const pipeline::ObjectSummary& o = *order[k];
         char line[200];
-        std::snprintf(line, sizeof(line), "    %4d %7d %6.0f %6.0f   %s %6d %6d %6d\n",
+        std::snprintf(line, sizeof(line), "    %4d %7d %6.0f %6.0f   %s %6ld %6ld %6d %6d %6d\n",
                       o.info.object, o.info.points, 1000.0 * o.info.width_m,
-                      1000.0 * o.info.height_m, o.info.fits_stroke ? "yes" : " no", o.scored,
-                      o.holding, o.holding_across);
+                      1000.0 * o.info.height_m, o.info.fits_stroke ? "yes" : " no",
+                      o.pair_searches, o.pairs_found, o.scored, o.holding, o.holding_across);
         report += line;
       }
       if (order.size() > shown)

@@ -207,6 +207,11 @@ struct ObjectInfo {
 /// What one run found on one object (RankSummary::per_object).
 struct ObjectSummary {
   ObjectInfo info;  ///< the object (Evaluator::objects())
+  /// Rank() with a parallel jaw: the antipodal sampler's pair searches on the
+  /// object and the pairs they found (SamplingStats per group; 0 when its
+  /// points drew none, and for hands and Evaluate()).
+  long pair_searches = 0;
+  long pairs_found = 0;
   /// Candidates scored on it: both fingers touch and the first contact lies
   /// on it (GraspResult::object; candidates rejected earlier have no object).
   int scored = 0;

@@ -164,6 +164,10 @@ class AntipodalSampler {
   int num_indexed() const;
   /// Groups that share the draws (0 without groups, or when one group holds every point).
   int num_groups() const;
+  /// Per group, in the sampler's group order (SamplingStats::group_searches):
+  /// its label in the `groups` given to the constructor. When one group holds
+  /// every point (num_groups() 0, every search on it): that group's label alone.
+  const std::vector<int>& group_labels() const;
 
   struct Index;
 
