@@ -19,6 +19,7 @@
 #include "graspeval/mechanics/metrics.hpp"
 #include "pipeline/clusters.hpp"
 #include "pipeline/pose.hpp"
+#include "util/plane_basis.hpp"
 
 namespace graspeval::pipeline {
 namespace {
@@ -182,11 +183,8 @@ double Extent(std::vector<double>& v, double lo, double hi) {
 std::vector<ObjectInfo> DescribeObjects(const internal::ObjectClusters& c,
                                         const std::vector<char>& large, const Eigen::Vector3d& up,
                                         double max_opening_m) {
-  const Eigen::Vector3d e1 =
-      (std::abs(up.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY())
-          .cross(up)
-          .normalized();
-  const Eigen::Vector3d e2 = up.cross(e1);
+  const auto basis = ::graspeval::internal::PlaneBasis(up);
+  const Eigen::Vector3d &e1 = basis.first, &e2 = basis.second;
   const int n = c.num_clusters();
   std::vector<std::vector<int>> members(static_cast<size_t>(n));
   for (size_t j = 0; j < c.cluster_of_point.size(); ++j) {

@@ -9,6 +9,7 @@
 #include "graspeval/perception/preprocess.hpp"
 #include "graspeval/perception/sampling.hpp"
 #include "pipeline/clusters.hpp"
+#include "util/plane_basis.hpp"
 
 #include <Eigen/Geometry>
 
@@ -73,11 +74,8 @@ std::optional<collision::SupportPlane> DetectSupport(const Cloud& cloud,
   // extension, outside the footprint. A dense bitmap over the inliers' bounds.
   constexpr double kFootprintCellM = 0.02;
   constexpr double kMaxFootprintCells = 1 << 22;
-  const Eigen::Vector3d e1 =
-      (std::abs(sp.normal.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY())
-          .cross(sp.normal)
-          .normalized();
-  const Eigen::Vector3d e2 = sp.normal.cross(e1);
+  const auto basis = ::graspeval::internal::PlaneBasis(sp.normal);
+  const Eigen::Vector3d &e1 = basis.first, &e2 = basis.second;
   double u0 = std::numeric_limits<double>::infinity(), v0 = u0, u1 = -u0, v1 = -u0;
   for (const Eigen::Index i : plane.inliers) {
     const Eigen::Vector3d p = cloud.points.col(i);
