@@ -68,8 +68,11 @@ void BM_RobustKinect(benchmark::State& state) {
   pipeline::RobustOptions o;
   o.samples = static_cast<int>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
+  // solver 0: a fresh sparse Setup per SOCP; 1: sparse Update + Solve;
+  // 2: the dense solver for the two-contact SOCPs (the library's default).
   mechanics::MetricsWorkspace::Options mo;
   mo.reuse_solvers = state.range(2) != 0;
+  mo.dense_max_variables = state.range(2) == 2 ? 12 : 0;
   const int n = static_cast<int>(b.grasps.size());
   if (n == 0) {
     state.SkipWithError("no holding grasp");
@@ -110,9 +113,11 @@ void BM_RobustKinect(benchmark::State& state) {
       benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_RobustKinect)
-    ->ArgNames({"S", "threads", "reuse"})
+    ->ArgNames({"S", "threads", "solver"})
+    ->Args({64, 2, 2})
     ->Args({64, 2, 1})
     ->Args({64, 2, 0})
+    ->Args({64, 1, 2})
     ->Args({64, 1, 1})
     ->Args({64, 1, 0})
     ->Unit(benchmark::kMillisecond)

@@ -13,6 +13,7 @@
 #include <Eigen/SVD>
 
 #include "graspeval/mechanics/grasp_matrix.hpp"
+#include "graspeval/socp/dense_solver.hpp"
 
 namespace graspeval::mechanics {
 namespace {
@@ -268,9 +269,11 @@ struct MetricsWorkspace::Impl {
   // One kept SOCP with its solver: the pattern is fixed once built, later
   // grasps of the same shape overwrite numbers in place.
   struct KeptProblem {
-    explicit KeptProblem(const socp::Settings& settings) : solver(settings) {}
+    explicit KeptProblem(const socp::Settings& settings) : solver(settings), dense(settings) {}
     socp::Problem problem;
     socp::Solver solver;
+    socp::DenseSolver dense;
+    bool dense_set_up = false;    // dense.Setup(problem) has run
     bool built = false;           // problem holds a full build (pattern fixed)
     bool solver_set_up = false;   // solver.Setup(problem) has run
     ContactModel cone_model;      // the coefficients G and h were built from
@@ -286,7 +289,25 @@ struct MetricsWorkspace::Impl {
   std::map<std::tuple<int, int, int, bool>, KeptProblem> kept;
   int setups = 0;
   int updates = 0;
+  int dense_solves = 0;
+  int dense_fallbacks = 0;
 };
+
+namespace {
+
+// The dense method takes the problems within options.dense_max_variables.
+bool UseDense(const MetricsWorkspace::Options& o, const socp::Problem& p) {
+  return o.reuse_solvers && p.c.size() <= o.dense_max_variables && socp::DenseSolver::Suits(p);
+}
+
+// A dense result the metrics keep: solved or proved infeasible, both judged by
+// residuals on the original data inside DenseSolver. Anything else goes to the
+// sparse Solver.
+bool DenseVerdict(const socp::Result& r) {
+  return r.status == socp::Status::kSolved || r.status == socp::Status::kPrimalInfeasible;
+}
+
+}  // namespace
 
 struct WorkspaceAccess {
   using Kept = MetricsWorkspace::Impl::KeptProblem;
@@ -337,6 +358,18 @@ struct WorkspaceAccess {
   }
 
   static socp::Result Solve(MetricsWorkspace& ws, Kept* kept) {
+    if (UseDense(ws.impl_->options, kept->problem)) {
+      if (kept->dense_set_up && kept->dense.SameShape(kept->problem)) {
+        kept->dense.Update(kept->problem);
+      } else {
+        kept->dense.Setup(kept->problem);
+        kept->dense_set_up = true;
+      }
+      socp::Result r = kept->dense.Solve();
+      ++ws.impl_->dense_solves;
+      if (DenseVerdict(r)) return r;
+      ++ws.impl_->dense_fallbacks;
+    }
     if (kept->solver_set_up) {
       kept->solver.Update(kept->problem);
       ++ws.impl_->updates;
@@ -425,6 +458,8 @@ MetricsWorkspace& MetricsWorkspace::operator=(MetricsWorkspace&&) noexcept = def
 
 int MetricsWorkspace::setups() const { return impl_->setups; }
 int MetricsWorkspace::updates() const { return impl_->updates; }
+int MetricsWorkspace::dense_solves() const { return impl_->dense_solves; }
+int MetricsWorkspace::dense_fallbacks() const { return impl_->dense_fallbacks; }
 const MetricsWorkspace::Options& MetricsWorkspace::options() const { return impl_->options; }
 
 socp::Result MetricsWorkspace::Solve(int key_metric, const ContactModel& model, int num_contacts,

@@ -1,6 +1,7 @@
 graspeval_add_library(socp
   SOURCES
     solver.cpp
+    dense_solver.cpp
     interior_point.cpp
     iterates.cpp
     cones.cpp

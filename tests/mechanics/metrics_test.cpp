@@ -600,6 +600,53 @@ TEST(Workspace, KeptProblemsGiveTheAnswersOfFreshBuilds) {
   EXPECT_EQ(fresh.updates(), 0);
 }
 
+// Two-contact grasps of every model through the dense solver (the robust
+// path's setting) agree with the sparse solver within the solvers' tolerance:
+// the same verdicts, the same required force to 1e-6 relative.
+TEST(Workspace, DenseSolverGivesTheSparseSolversVerdicts) {
+  std::mt19937 rng(20261218);
+  std::normal_distribution<double> gauss;
+  const ContactModelType types[] = {ContactModelType::kPointFriction, ContactModelType::kSoftFinger,
+                                    ContactModelType::kEllipticSoftFinger};
+  MetricsWorkspace::Options dense_options;
+  dense_options.dense_max_variables = 12;
+  MetricsWorkspace dense(dense_options);
+  MetricsWorkspace sparse;
+  int solved = 0, infeasible = 0;
+  for (int g = 0; g < 90; ++g) {
+    GraspInput in;
+    in.model.type = types[g % 3];
+    in.model.friction_coefficient = 0.2 + 0.1 * (g % 5);
+    in.model.torsional_friction_coefficient_m = 0.005;
+    in.center = Eigen::Vector3d(0.01 * gauss(rng), 0.01 * gauss(rng), 0.01 * gauss(rng));
+    const Eigen::Vector3d d = Eigen::Vector3d(1.0, 0.2 * gauss(rng), 0.2 * gauss(rng)).normalized();
+    for (int i = 0; i < 2; ++i) {
+      const Eigen::Vector3d side = i == 0 ? d : Eigen::Vector3d(-d);
+      const Eigen::Vector3d n = -side + 0.25 * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
+      in.contacts.push_back({0.03 * side, n.normalized()});
+    }
+    const ExternalWrench w = Gravity(0.2 + 0.05 * (g % 7));
+    SCOPED_TRACE("grasp " + std::to_string(g) + " " + std::string(ToString(in.model.type)));
+    const RequiredForceResult a = EvaluateRequiredForce(in, w, &dense);
+    const RequiredForceResult b = EvaluateRequiredForce(in, w, &sparse);
+    ASSERT_EQ(a.status, b.status);
+    if (a.status == RequiredForceStatus::kInfeasible) {
+      ++infeasible;
+      continue;
+    }
+    ASSERT_EQ(a.status, RequiredForceStatus::kSolved);
+    ++solved;
+    EXPECT_NEAR(a.max_normal_force_n, b.max_normal_force_n, 1e-6 * (1.0 + b.max_normal_force_n));
+    EXPECT_LE(a.wrench_residual, 1e-6);
+    EXPECT_LE(EquilibriumResidual(in, w, a), 1e-6);
+  }
+  EXPECT_GT(solved, 20);
+  EXPECT_GT(infeasible, 5);
+  EXPECT_GT(dense.dense_solves(), solved);  // the infeasible ones the SOCP proved too
+  EXPECT_LE(dense.dense_fallbacks(), dense.dense_solves() / 20);
+  EXPECT_EQ(sparse.dense_solves(), 0);
+}
+
 TEST(ScoreGrasp, RejectsBadInputNamingTheField) {
   GraspInput g = TwoFinger(Model(ContactModelType::kPointFriction));
   g.contacts[1].inward_normal.setZero();

@@ -113,4 +113,39 @@ inline Residuals Check(const Problem& pr, const Eigen::VectorXd& x, const Eigen:
   return r;
 }
 
+/// min -x0 - x1 s.t. x0 = x1, x0, x1 >= 0, (x2, x0) in Q2: unbounded along
+/// x0 = x1 = t (dual infeasible).
+inline Problem UnboundedRayProblem() {
+  Problem p;
+  p.c = Eigen::Vector3d(-1, -1, 0);
+  Eigen::MatrixXd a(1, 3);
+  a << 1, -1, 0;
+  p.A = a.sparseView();
+  p.b = Eigen::VectorXd::Zero(1);
+  Eigen::MatrixXd g(4, 3);
+  g << -1, 0, 0, 0, -1, 0,  // x0, x1 >= 0
+      0, 0, -1, -1, 0, 0;   // Q2: (x2, x0)
+  p.G = g.sparseView();
+  p.h = Eigen::Vector4d(0, 0, 0, 0);
+  p.cones.nonneg = 2;
+  p.cones.soc = {2};
+  return p;
+}
+
+/// ||(x0, x1)|| <= 1 and x0 >= 2: primal infeasible, the certificate through the cone.
+inline Problem ConeAgainstHalfspaceProblem() {
+  Problem p;
+  p.c = Eigen::Vector2d(1.0, 1.0);
+  Eigen::MatrixXd g(4, 2);
+  g << -1, 0,  // nonneg row: h - G x = -2 + x0 >= 0
+      0, 0,    // Q3 t: 1
+      -1, 0,   // Q3: x0
+      0, -1;   // Q3: x1
+  p.G = g.sparseView();
+  p.h = Eigen::Vector4d(-2, 1, 0, 0);
+  p.cones.nonneg = 1;
+  p.cones.soc = {3};
+  return p;
+}
+
 }  // namespace graspeval::socp::test

@@ -369,20 +369,7 @@ TEST(Infeasible, PrimalFromCertificate) {
 }
 
 TEST(Infeasible, DualInfeasibleUnbounded) {
-  // min -x0 - x1 s.t. ||(x0 - x1)|| <= 1 + x2 ... use: x0 - x1 == 0, x >= 0 (unbounded ray x0 = x1 = t).
-  Problem p;
-  p.c = Eigen::Vector3d(-1, -1, 0);
-  Eigen::MatrixXd a(1, 3);
-  a << 1, -1, 0;
-  p.A = a.sparseView();
-  p.b = Eigen::VectorXd::Zero(1);
-  Eigen::MatrixXd g(4, 3);
-  g << -1, 0, 0, 0, -1, 0,  // x0, x1 >= 0
-      0, 0, -1, -1, 0, 0;   // Q2: (x2, x0): x2 >= |x0|... with x2 free this is not binding
-  p.G = g.sparseView();
-  p.h = Eigen::Vector4d(0, 0, 0, 0);
-  p.cones.nonneg = 2;
-  p.cones.soc = {2};
+  const Problem p = test::UnboundedRayProblem();
   const Result r = Solve(p);
   ASSERT_EQ(r.status, Status::kDualInfeasible);
   EXPECT_NEAR(p.c.dot(r.x), -1.0, 1e-9);
@@ -562,18 +549,7 @@ namespace graspeval::socp {
 namespace {
 
 TEST(Infeasible, ConeAgainstHalfspace) {
-  // ||(x0, x1)|| <= 1 and x0 >= 2: primal infeasible, certificate through the cone.
-  Problem p;
-  p.c = Eigen::Vector2d(1.0, 1.0);
-  Eigen::MatrixXd g(4, 2);
-  g << -1, 0,   // nonneg row: h - G x = -2 + x0 >= 0
-      0, 0,     // Q3 t: 1
-      -1, 0,    // Q3: x0
-      0, -1;    // Q3: x1
-  p.G = g.sparseView();
-  p.h = Eigen::Vector4d(-2, 1, 0, 0);
-  p.cones.nonneg = 1;
-  p.cones.soc = {3};
+  const Problem p = test::ConeAgainstHalfspaceProblem();
   const Result r = Solve(p);
   ASSERT_EQ(r.status, Status::kPrimalInfeasible);
   EXPECT_NEAR(p.h.dot(r.z), -1.0, 1e-9);

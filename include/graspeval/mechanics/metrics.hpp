@@ -162,6 +162,13 @@ class MetricsWorkspace {
     /// false: every solve is a fresh Setup (for measuring the reuse).
     bool reuse_solvers = true;
     socp::Settings solver_settings;
+    /// Kept problems with at most this many variables (two contacts of any
+    /// model: 7 to 9; 12 takes them all) go to socp::DenseSolver first, which
+    /// is faster on them; a result it neither solved nor proved infeasible is
+    /// solved again by socp::Solver. The answers agree with Solver's within
+    /// the tolerances, not bit for bit. 0 (default): Solver only. Needs
+    /// reuse_solvers. The robust evaluation's workspace sets 12.
+    int dense_max_variables = 0;
   };
   MetricsWorkspace();
   explicit MetricsWorkspace(Options options);
@@ -177,6 +184,8 @@ class MetricsWorkspace {
 
   int setups() const;     ///< symbolic setups performed
   int updates() const;    ///< numeric updates performed
+  int dense_solves() const;     ///< solves by socp::DenseSolver
+  int dense_fallbacks() const;  ///< of those, solved again by socp::Solver
   const Options& options() const;
 
  private:

@@ -75,7 +75,8 @@ struct RobustOptions {
 /// workspace and the kept SOCPs). Never share one between threads running at
 /// the same time.
 struct RobustWorkspace {
-  RobustWorkspace() = default;
+  /// Two-contact SOCPs go to socp::DenseSolver (dense_max_variables 12).
+  RobustWorkspace() : metrics_ws(DefaultMetrics()) {}
   /// metrics.reuse_solvers = false gives a fresh solver Setup for every SOCP
   /// (for measuring the reuse).
   explicit RobustWorkspace(const mechanics::MetricsWorkspace::Options& metrics)
@@ -84,6 +85,12 @@ struct RobustWorkspace {
   mechanics::MetricsWorkspace metrics_ws;
   mechanics::GraspInput input;  // reused per sample
   std::vector<double> forces;   // per sample
+
+  static mechanics::MetricsWorkspace::Options DefaultMetrics() {
+    mechanics::MetricsWorkspace::Options o;
+    o.dense_max_variables = 12;
+    return o;
+  }
 };
 
 /// The robust estimate of one grasp: `nominal` is the Evaluator's result for
