@@ -37,7 +37,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kStepFraction = 0.99;
 constexpr double kInitialMargin = 1e-8;
-constexpr int kRefineSteps = 1;  // iterative refinement per KKT solve
+constexpr double kRefineBelow = 1e-3;  // refine KKT solves once a residual is below this
 // Relative threshold on |R_ii| below which A's rank stops.
 constexpr double kRankThreshold = 1e-11;
 // b is consistent with A x = b when the least-squares residual is below this
@@ -60,6 +60,22 @@ struct Iterate {
   double tau = 1.0, kappa = 1.0;
 };
 
+// A' P = Q R by Householder QR with column pivoting, fixed-size for the
+// common grasp shapes: Q (n x n), R (n x p), P and the numerical rank.
+template <int N, int P>
+void FactorTransposed(const MatrixXd& A, MatrixXd& Q, MatrixXd& R,
+                      Eigen::PermutationMatrix<Eigen::Dynamic>& perm, int& rank) {
+  using MatT = Eigen::Matrix<double, N, P>;
+  Eigen::ColPivHouseholderQR<MatT> qr(static_cast<int>(A.cols()), static_cast<int>(A.rows()));
+  qr.setThreshold(kRankThreshold);
+  qr.compute(MatT(A.transpose()));
+  rank = static_cast<int>(qr.rank());
+  const Eigen::Matrix<double, N, N> q = qr.householderQ();
+  Q = q;
+  R = qr.matrixQR();
+  perm.indices() = qr.colsPermutation().indices().template cast<int>();
+}
+
 }  // namespace
 
 struct DenseSolver::Impl {
@@ -72,8 +88,9 @@ struct DenseSolver::Impl {
   // Original data, dense.
   MatrixXd A, G;
   // Elimination: A' P = Q R, x = x0 + N u.
-  Eigen::ColPivHouseholderQR<MatrixXd> qr;
-  MatrixXd Q;  // n x n
+  MatrixXd Q;   // n x n
+  MatrixXd Rf;  // n x p, upper trapezoidal (the QR's R)
+  Eigen::PermutationMatrix<Eigen::Dynamic> perm;  // P
   VectorXd x0;
   bool consistent = true;
   VectorXd y_inconsistent;  // certificate when b is outside the range of A
@@ -146,8 +163,8 @@ class Kernel {
     wg_.setZero(m_, nr_);
     r_.setZero(nr_, nr_);
     gs_.setZero(m_ + nr_, nr_);
-    const double reg = std::sqrt(std::max(st.static_regularization, 1e-16));
-    for (int i = 0; i < nr_; ++i) gs_(m_ + i, i) = reg;
+    reg_ = std::sqrt(std::max(st.static_regularization, 1e-16));
+    gs_.bottomRows(nr_).diagonal().setConstant(reg_);
   }
 
   // Returns the status and the iteration count; the iterate stays in the kernel.
@@ -195,6 +212,9 @@ class Kernel {
       if (std::chrono::duration<double>(Clock::now() - t0).count() > st_.max_time_s)
         return stop(Status::kMaxTime);
       if (!ComputeScaling() || !Factor()) return stop(Status::kNumericalError);
+      // Far from the optimum the first solve is accurate enough; closer, the
+      // scaling's spread makes one refinement step worth its cost.
+      refine_ = std::max(pres, dres) < kRefineBelow || gap < kRefineBelow;
       // The fixed system [-c; h].
       t_nr_ = -c_;
       KktSolve(t_nr_, h_, u1_, z1_);
@@ -284,15 +304,29 @@ class Kernel {
     r_.template triangularView<Eigen::Upper>().transpose().solveInPlace(v);
     r_.template triangularView<Eigen::Upper>().solveInPlace(v);
   }
-  // R from the Householder QR of [wg; sqrt(delta) I]: R'R = wg'wg + delta I,
-  // without squaring wg's condition number as a Cholesky factor of the
-  // normal matrix would (which loses the last digits near the optimum).
+  // R from a QR factorisation of [wg; sqrt(delta) I] (modified Gram-Schmidt,
+  // twice per column): R'R = wg'wg + delta I, without squaring wg's condition
+  // number as a Cholesky factor of the normal matrix would (which loses the
+  // last digits near the optimum).
   bool FactorRows() {
     gs_.topRows(m_) = wg_;
-    qr_.compute(gs_);
-    r_ = qr_.matrixQR().topRows(nr_).template triangularView<Eigen::Upper>();
-    for (int i = 0; i < nr_; ++i)
-      if (!(std::abs(r_(i, i)) > 0.0) || !std::isfinite(r_(i, i))) return false;
+    r_.setZero();
+    for (int j = 0; j < nr_; ++j) {
+      for (int pass = 0; pass < 2; ++pass) {
+        for (int i = 0; i < j; ++i) {
+          const double rij = gs_.col(i).dot(gs_.col(j));
+          r_(i, j) += rij;
+          gs_.col(j) -= rij * gs_.col(i);
+        }
+      }
+      const double rjj = gs_.col(j).norm();
+      if (!(rjj > 0.0) || !std::isfinite(rjj)) return false;
+      r_(j, j) = rjj;
+      gs_.col(j) /= rjj;
+    }
+    // The regularisation rows were overwritten by the orthogonalisation.
+    gs_.bottomRows(nr_).setZero();
+    gs_.bottomRows(nr_).diagonal().setConstant(reg_);
     return true;
   }
   bool InitialPoint() {
@@ -338,6 +372,7 @@ class Kernel {
   }
   void KktSolve(const VecR& bx, const VecM& bz, VecR& ox, VecM& oz) {
     KktSolveOnce(bx, bz, ox, oz);
+    if (!refine_) return;
     ex_ = bx;
     ex_.noalias() -= G_.transpose() * oz;
     ApplyW(oz, t1_, false);
@@ -386,9 +421,10 @@ class Kernel {
   VecM s_, z_, lam_, w_, rz_, z1_, z2_, dz_, ds_, t1_, t2_, t3_, ez_, cz_, d_s_, sec_, bz_;
   double tau_ = 1.0, kappa_ = 1.0;
   MatMR wg_;  // W^-1 G
-  MatS gs_;   // [wg; sqrt(delta) I]
-  Eigen::HouseholderQR<MatS> qr_;
+  MatS gs_;   // [wg; sqrt(delta) I], then its orthonormal factor
   MatR r_;
+  double reg_ = 1e-4;  // sqrt(delta)
+  bool refine_ = true;
 };
 
 }  // namespace
@@ -423,18 +459,17 @@ void DenseSolver::Impl::Reduce() {
     Q.setIdentity(n, n);
     x0.setZero(n);
   } else {
-    qr.setThreshold(kRankThreshold);
-    qr.compute(A.transpose());
-    rank = static_cast<int>(qr.rank());
-    Q = qr.householderQ();
+    if (n == 9 && p == 6) {
+      FactorTransposed<9, 6>(A, Q, Rf, perm, rank);  // two soft-finger contacts
+    } else if (n == 7 && p == 6) {
+      FactorTransposed<7, 6>(A, Q, Rf, perm, rank);  // two point contacts
+    } else {
+      FactorTransposed<Eigen::Dynamic, Eigen::Dynamic>(A, Q, Rf, perm, rank);
+    }
     // A = P R' Q': with v = Q'x0 = [v1; 0], R11' v1 = (P'b)[0:r].
-    const VectorXd bp = qr.colsPermutation().transpose() * orig.b;
+    const VectorXd bp = perm.transpose() * orig.b;
     VectorXd v1 = bp.head(rank);
-    qr.matrixQR()
-        .topLeftCorner(rank, rank)
-        .triangularView<Eigen::Upper>()
-        .transpose()
-        .solveInPlace(v1);
+    Rf.topLeftCorner(rank, rank).triangularView<Eigen::Upper>().transpose().solveInPlace(v1);
     x0.noalias() = Q.leftCols(rank) * v1;
     const VectorXd res = orig.b - A * x0;
     if (internal::InfNorm(res) > kConsistencyTol * (1.0 + norm_b)) {
@@ -465,10 +500,10 @@ VectorXd DenseSolver::Impl::RecoverY(const VectorXd& g) const {
   VectorXd y = VectorXd::Zero(p);
   if (p == 0 || rank == 0) return y;
   VectorXd v = (Q.transpose() * g).head(rank);
-  qr.matrixQR().topLeftCorner(rank, rank).triangularView<Eigen::Upper>().solveInPlace(v);
+  Rf.topLeftCorner(rank, rank).triangularView<Eigen::Upper>().solveInPlace(v);
   VectorXd full = VectorXd::Zero(p);
   full.head(rank) = v;
-  y = qr.colsPermutation() * full;
+  y = perm * full;
   return y;
 }
 
