@@ -37,6 +37,39 @@ void ValidateOptions(const SceneOptions& o) {
   }
 }
 
+// The box the points of each cell occupy, in 1/255ths of the cell, rounded
+// outwards (a point the index placed in a cell it lies just outside of, by
+// rounding, widens its cell's box to the whole cell).
+void BuildTightBoxes(PointGrid& g) {
+  g.tight.clear();
+  const long n_cells = long(g.dims.x()) * g.dims.y() * g.dims.z();
+  if (n_cells > PointGrid::kMaxTightCells) return;
+  g.tight.assign(size_t(n_cells), {0, 0, 0, 255, 255, 255});
+  for (int k = 0; k < g.dims.z(); ++k)
+    for (int j = 0; j < g.dims.y(); ++j)
+      for (int i = 0; i < g.dims.x(); ++i) {
+        const long c = g.CellIndex(i, j, k);
+        const std::uint32_t b = g.cell_start[size_t(c)], e = g.cell_start[size_t(c) + 1];
+        if (b == e) continue;
+        const Eigen::Vector3d corner = g.origin + g.cell * Eigen::Vector3d(i, j, k);
+        Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+        Eigen::Vector3d hi = -lo;
+        for (std::uint32_t p = b; p < e; ++p) {
+          const Eigen::Vector3d f = (g.points[p] - corner) / g.cell * 255.0;
+          lo = lo.cwiseMin(f);
+          hi = hi.cwiseMax(f);
+        }
+        std::array<std::uint8_t, 6> t{};
+        for (int a = 0; a < 3; ++a) {
+          const double l = std::floor(lo[a]), h = std::ceil(hi[a]);
+          const bool inside = l >= 0.0 && h <= 255.0;
+          t[size_t(a)] = inside ? std::uint8_t(l) : 0;
+          t[size_t(a) + 3] = inside ? std::uint8_t(h) : 255;
+        }
+        g.tight[size_t(c)] = t;
+      }
+}
+
 // Sorts the points into a dense grid over their bounding box.
 void BuildGrid(const std::vector<Eigen::Vector3d>& pts, const std::vector<Eigen::Vector3d>& nrm,
                const SceneOptions& o, PointGrid& g) {
@@ -77,6 +110,7 @@ void BuildGrid(const std::vector<Eigen::Vector3d>& pts, const std::vector<Eigen:
     g.points[j] = pts[size_t(ids[j])];
     if (!nrm.empty()) g.normals[j] = nrm[size_t(ids[j])];
   }
+  BuildTightBoxes(g);
 }
 
 // True if every undirected edge is used as often in one direction as in the

@@ -11,6 +11,7 @@
 #include <fcl/geometry/octree/octree.h>
 #include <fcl/math/bv/OBBRSS.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -30,6 +31,13 @@ struct PointGrid {
   std::vector<std::uint32_t> cell_start;  ///< size num_cells + 1
   std::vector<Eigen::Vector3d> points;    ///< sorted by cell, {B}
   std::vector<Eigen::Vector3d> normals;   ///< outward, NaN when unknown; empty without normals
+  /// Per cell, the box its points occupy within it, in 1/255ths of the cell
+  /// from its min corner (lo x, y, z, hi x, y, z; rounded outwards), so that
+  /// the box queries skip a cell whose points all miss the box although the
+  /// cell meets it (a surface crossing a cell fills a thin slab of it). Empty
+  /// (every cell taken whole) when the table would exceed kMaxTightCells.
+  std::vector<std::array<std::uint8_t, 6>> tight;
+  static constexpr long kMaxTightCells = 4'000'000;  // 24 MB
 
   long CellIndex(int i, int j, int k) const {
     return (long(k) * dims.y() + j) * dims.x() + i;
@@ -95,17 +103,35 @@ bool ForEachPointInBox(const PointGrid& g, const OrientedBox& box, F&& f) {
   }
   const double e = 0.5 * g.cell;
   // Radius of a cell projected on each box axis.
-  const Eigen::Vector3d cell_r = e * R.cwiseAbs().colwise().sum().transpose();
+  const Eigen::Matrix3d absR_T = R.cwiseAbs().transpose();
+  const Eigen::Vector3d cell_r = e * absR_T.rowwise().sum();
+  // Rounding slack of the tight boxes (they are rounded outwards already).
+  const Eigen::Vector3d slack = Eigen::Vector3d::Constant(1e-9 * (1.0 + g.cell));
   for (int k = i0[2]; k <= i1[2]; ++k) {
     for (int j = i0[1]; j <= i1[1]; ++j) {
       const long row = g.CellIndex(0, j, k);
+      // The row's cells i0..i1 hold points [cell_start[row + i0], cell_start[row + i1 + 1]):
+      // an empty run is skipped with two loads.
+      if (g.cell_start[row + i0[0]] == g.cell_start[row + i1[0] + 1]) continue;
       for (int i = i0[0]; i <= i1[0]; ++i) {
         const long c = row + i;
         const std::uint32_t b = g.cell_start[c], en = g.cell_start[c + 1];
         if (b == en) continue;
-        const Eigen::Vector3d cc = g.origin + g.cell * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
-        const Eigen::Vector3d q = R.transpose() * (cc - box.center);
-        if ((q.cwiseAbs() - cell_r - h).maxCoeff() > 0.0) continue;  // separated on a box axis
+        if (g.tight.empty()) {
+          const Eigen::Vector3d cc = g.origin + g.cell * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
+          const Eigen::Vector3d q = R.transpose() * (cc - box.center);
+          if ((q.cwiseAbs() - cell_r - h).maxCoeff() > 0.0) continue;  // separated on a box axis
+        } else {
+          // The points' box within the cell: separated on a world axis, or on a box axis.
+          const std::array<std::uint8_t, 6>& t = g.tight[static_cast<size_t>(c)];
+          const Eigen::Vector3d corner = g.origin + g.cell * Eigen::Vector3d(i, j, k);
+          const Eigen::Vector3d tlo(t[0], t[1], t[2]), thi(t[3], t[4], t[5]);
+          const Eigen::Vector3d tc = corner + (0.5 * g.cell / 255.0) * (tlo + thi);
+          const Eigen::Vector3d th = (0.5 * g.cell / 255.0) * (thi - tlo) + slack;
+          if (((tc - box.center).cwiseAbs() - th - ext).maxCoeff() > 0.0) continue;
+          const Eigen::Vector3d q = R.transpose() * (tc - box.center);
+          if ((q.cwiseAbs() - absR_T * th - h).maxCoeff() > 0.0) continue;
+        }
         for (std::uint32_t p = b; p < en; ++p) {
           const Eigen::Vector3d qp = R.transpose() * (g.points[p] - box.center);
           if (std::abs(qp.x()) <= h.x() && std::abs(qp.y()) <= h.y() && std::abs(qp.z()) <= h.z()) {

@@ -349,3 +349,57 @@ TEST(CollisionGeometry, BadArgumentsThrowNamingTheField) {
 
 }  // namespace
 }  // namespace graspeval::collision
+
+namespace graspeval::collision {
+namespace {
+
+// The point index's box query (the cells' point boxes prune whole cells) finds
+// a point inside exactly when one of the points is inside, on surfaces that
+// cross cells as thin slabs, for boxes of every size and orientation; the
+// coarser cells of a large scene (budget) give the same answers.
+TEST(BoxHitsObject, PointIndexAgreesWithEveryPointTested) {
+  std::mt19937 rng(1218);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  // A sphere shell and a plane patch: surfaces through many cells.
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < 20000; ++i) {
+    Eigen::Vector3d d(u(rng), u(rng), u(rng));
+    if (d.norm() < 1e-3) continue;
+    pts.push_back(0.05 * d.normalized());
+    pts.push_back(Eigen::Vector3d(0.3 * u(rng), 0.3 * u(rng), -0.08 + 1e-4 * u(rng)));
+  }
+  Cloud cloud;
+  cloud.points.resize(3, static_cast<Eigen::Index>(pts.size()));
+  for (size_t i = 0; i < pts.size(); ++i) cloud.points.col(static_cast<Eigen::Index>(i)) = pts[i];
+  for (long budget : {8'000'000L, 2'000L}) {
+    SceneOptions so;
+    so.max_grid_cells = budget;
+    const Scene scene = Scene::FromCloud(cloud, so);
+    GeometryWorkspace ws;
+    int hits = 0;
+    for (int t = 0; t < 3000; ++t) {
+      OrientedBox b;
+      b.center = Eigen::Vector3d(0.12 * u(rng), 0.12 * u(rng), 0.12 * u(rng));
+      b.half_extents = Eigen::Vector3d(0.001 + 0.03 * std::abs(u(rng)), 0.001 + 0.03 * std::abs(u(rng)),
+                                       0.001 + 0.03 * std::abs(u(rng)));
+      b.R = Eigen::AngleAxisd(M_PI * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())
+                .toRotationMatrix();
+      bool brute = false;
+      for (const Eigen::Vector3d& p : pts) {
+        const Eigen::Vector3d q = b.R.transpose() * (p - b.center);
+        if ((q.cwiseAbs() - b.half_extents).maxCoeff() <= 0.0) {
+          brute = true;
+          break;
+        }
+      }
+      ASSERT_EQ(BoxHitsObject(scene, b, CollisionBackend::kPointIndex, ws), brute)
+          << "budget " << budget << ", box " << t;
+      hits += brute;
+    }
+    EXPECT_GT(hits, 300);
+    EXPECT_LT(hits, 2700);
+  }
+}
+
+}  // namespace
+}  // namespace graspeval::collision
