@@ -539,6 +539,7 @@ GraspGeometry EvaluateGeometry(const Scene& scene, const ParallelJawGripper& gri
   std::vector<PartBox> parts;
   {
     const std::vector<OrientedBox> boxes = GripperBoxes(gripper, Eigen::Isometry3d::Identity(), w);
+    parts.reserve(boxes.size());
     const size_t n_palm = NumPalmBoxes(gripper);
     const size_t n_finger = 1 + gripper.finger_extra_boxes.size();
     for (size_t i = 0; i < boxes.size(); ++i) {

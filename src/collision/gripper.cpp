@@ -22,15 +22,18 @@ void CheckFinite(const Eigen::Vector3d& v, const std::string& field) {
   if (!v.allFinite()) Fail(field + " must be finite");
 }
 
-void CheckBox(const OrientedBox& b, const std::string& field) {
-  CheckFinite(b.center, field + ".center");
+// The field is named "<prefix><list>[<index>]"; the name is built only for the
+// message (Validate runs on every geometry evaluation).
+void CheckBox(const OrientedBox& b, const std::string& prefix, const char* list, size_t index) {
+  const auto field = [&] { return prefix + list + "[" + std::to_string(index) + "]"; };
+  if (!b.center.allFinite()) Fail(field() + ".center must be finite");
   if (!b.R.allFinite() || !(b.R.transpose() * b.R).isApprox(Eigen::Matrix3d::Identity(), 1e-6) ||
       b.R.determinant() <= 0.0) {
-    Fail(field + ".R must be a rotation matrix");
+    Fail(field() + ".R must be a rotation matrix");
   }
   for (int a = 0; a < 3; ++a) {
     if (!std::isfinite(b.half_extents[a]) || b.half_extents[a] <= 0.0) {
-      Fail(field + ".half_extents must be finite and > 0");
+      Fail(field() + ".half_extents must be finite and > 0");
     }
   }
 }
@@ -160,9 +163,9 @@ void ParallelJawGripper::Validate() const {
   CheckPositive(finger_length_m, "finger_length_m");
   if (finger_length_m < pad_height_m) Fail("finger_length_m must be >= pad_height_m");
   for (size_t i = 0; i < finger_extra_boxes.size(); ++i) {
-    CheckBox(finger_extra_boxes[i], "finger_extra_boxes[" + std::to_string(i) + "]");
+    CheckBox(finger_extra_boxes[i], {}, "finger_extra_boxes", i);
   }
-  for (size_t i = 0; i < palm_boxes.size(); ++i) CheckBox(palm_boxes[i], "palm_boxes[" + std::to_string(i) + "]");
+  for (size_t i = 0; i < palm_boxes.size(); ++i) CheckBox(palm_boxes[i], {}, "palm_boxes", i);
   if (palm_mesh) {
     const Mesh& m = *palm_mesh;
     if (m.num_vertices() == 0 || m.num_triangles() == 0) Fail("palm_mesh must have vertices and triangles");
@@ -179,6 +182,7 @@ std::vector<OrientedBox> GripperBoxes(const ParallelJawGripper& gripper, const E
   const double w = std::clamp(std::isfinite(opening_m) ? opening_m : gripper.max_opening_m, 0.0,
                               gripper.max_opening_m);
   std::vector<OrientedBox> out;
+  out.reserve(std::max<size_t>(gripper.palm_boxes.size(), 1) + 2 * (1 + gripper.finger_extra_boxes.size()));
   for (const OrientedBox& b : gripper.palm_boxes) out.push_back(b.Transformed(X_BG));
   if (gripper.palm_boxes.empty() && gripper.palm_mesh) {
     const Eigen::Vector3d lo = gripper.palm_mesh->vertices.rowwise().minCoeff();
@@ -223,9 +227,9 @@ void MultiFingerHand::Validate() const {
     CheckPositive(f.radius_m, p + "radius_m");
     if (!std::isfinite(f.length_m) || f.length_m < 0.0) Fail(p + "length_m must be finite and >= 0");
     if (f.shape == FingertipShape::kCapsule) CheckUnit(f.axis, p + "axis");
-    for (size_t j = 0; j < f.link_boxes.size(); ++j) CheckBox(f.link_boxes[j], p + "link_boxes[" + std::to_string(j) + "]");
+    for (size_t j = 0; j < f.link_boxes.size(); ++j) CheckBox(f.link_boxes[j], p, "link_boxes", j);
   }
-  for (size_t i = 0; i < palm_boxes.size(); ++i) CheckBox(palm_boxes[i], "palm_boxes[" + std::to_string(i) + "]");
+  for (size_t i = 0; i < palm_boxes.size(); ++i) CheckBox(palm_boxes[i], {}, "palm_boxes", i);
 }
 
 MultiFingerHand CircularHand(int num_fingers, double circle_radius_m, double tip_radius_m,

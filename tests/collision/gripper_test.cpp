@@ -92,6 +92,14 @@ TEST(CollisionGripper, ValidateNamesTheField) {
   g.palm_boxes[0].R(0, 1) = 0.5;
   expect_field(g, "palm_boxes[0].R");
   g = test::TestGripper();
+  g.palm_boxes.push_back(g.palm_boxes[0]);
+  g.palm_boxes[1].center.x() = std::nan("");
+  expect_field(g, "palm_boxes[1].center");
+  g = test::TestGripper();
+  g.finger_extra_boxes.push_back(g.palm_boxes[0]);
+  g.finger_extra_boxes[0].half_extents.z() = 0.0;
+  expect_field(g, "finger_extra_boxes[0].half_extents");
+  g = test::TestGripper();
   g.palm_boxes.clear();
   expect_field(g, "palm_boxes");
 
