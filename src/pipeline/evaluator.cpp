@@ -277,6 +277,18 @@ void Evaluator::Init(const std::vector<std::uint8_t>* observed) {
   cluster_of_point_ = std::move(clusters.cluster_of_point);
   cluster_of_input_ = std::move(clusters.cluster_of_input);
   grid_ = std::move(clusters.grid);
+  if (has_inferred_points_ && grid_) {
+    cell_has_inferred_.assign(static_cast<size_t>(grid_->num_cells()), 0);
+    const std::vector<int>& ids = grid_->ids();
+    for (Eigen::Index c = 0; c < grid_->num_cells(); ++c) {
+      const auto [b, e] = grid_->CellRange(c);
+      for (int k = b; k < e; ++k)
+        if (!object_observed_[static_cast<size_t>(ids[static_cast<size_t>(k)])]) {
+          cell_has_inferred_[static_cast<size_t>(c)] = 1;
+          break;
+        }
+    }
+  }
 
   SamplingOptions index;
   index.viewpoint_B = viewpoint_;
@@ -309,6 +321,20 @@ int Evaluator::ObjectCluster(const Eigen::Vector3d& p_B) const {
 }
 
 bool Evaluator::IsObserved(const Eigen::Vector3d& p_B) const {
+  if (!has_inferred_points_) return true;
+  // No completed point in the 27 cells the nearest-point search visits: the
+  // nearest point, if any, was seen.
+  if (grid_ && p_B.allFinite()) {
+    const auto c = grid_->CellOf(p_B);
+    bool inferred_near = false;
+    for (int dx = -1; dx <= 1 && !inferred_near; ++dx)
+      for (int dy = -1; dy <= 1 && !inferred_near; ++dy)
+        for (int dz = -1; dz <= 1 && !inferred_near; ++dz) {
+          const std::int64_t id = grid_->Lookup(c.x() + dx, c.y() + dy, c.z() + dz);
+          inferred_near = id >= 0 && cell_has_inferred_[static_cast<size_t>(id)] != 0;
+        }
+    if (!inferred_near) return true;
+  }
   const int j = NearestObjectPoint(p_B);
   return j < 0 || object_observed_[static_cast<size_t>(j)] != 0;
 }

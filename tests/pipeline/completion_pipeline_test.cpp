@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -101,6 +102,46 @@ TEST(PrepareCompletion, BoxViewGetsItsHiddenFacesFlaggedUnobserved) {
   EXPECT_LT(dist[dist.size() * 95 / 100], 0.005);
   EXPECT_GT(facing_away, 0.8 * static_cast<double>(dist.size()));
   EXPECT_NEAR(box.result.extent_m.minCoeff(), 0.06, 0.006);
+}
+
+// IsObserved answers for the object point nearest the query (found here by
+// testing every point of the prepared cloud), on queries near the seen and
+// near the completed faces of a box.
+TEST(PrepareCompletion, IsObservedIsTheNearestPointsFlag) {
+  const pipeline::GeneratedScene g = Box();
+  pipeline::PrepareOptions o;
+  o.num_threads = 2;
+  const pipeline::PreparedScene done = pipeline::PrepareScene(g.cloud, o);
+  ASSERT_TRUE(done.support_plane.has_value());
+  ASSERT_GT(done.num_inferred, 500);
+  const pipeline::Evaluator ev(done, collision::GripperPreset("franka_panda"));
+  const collision::SupportPlane& plane = *done.support_plane;
+  std::mt19937 rng(77);
+  // Half the queries near the input's points, half near the completed ones.
+  std::uniform_int_distribution<Eigen::Index> pick_seen(0, g.cloud.size() - 1);
+  std::uniform_int_distribution<Eigen::Index> pick_inferred(g.cloud.size(), done.cloud.size() - 1);
+  std::uniform_real_distribution<double> u(-0.004, 0.004);
+  int seen = 0, inferred = 0;
+  for (int t = 0; t < 20000 && seen + inferred < 600; ++t) {
+    const Eigen::Vector3d p = done.cloud.points.col(t % 2 ? pick_inferred(rng) : pick_seen(rng));
+    if (!p.allFinite() || plane.Height(p) < 0.03) continue;  // away from the table band (its points are no object's)
+    const Eigen::Vector3d q = p + Eigen::Vector3d(u(rng), u(rng), u(rng));
+    Eigen::Index best = -1;
+    double best_d2 = std::numeric_limits<double>::infinity();
+    for (Eigen::Index i = 0; i < done.cloud.size(); ++i) {
+      if (!done.cloud.points.col(i).allFinite() || plane.Height(done.cloud.points.col(i)) < 0.012) continue;
+      const double d2 = (done.cloud.points.col(i) - q).squaredNorm();
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        best = i;
+      }
+    }
+    const bool expected = done.observed[static_cast<size_t>(best)] != 0;
+    ASSERT_EQ(ev.IsObserved(q), expected) << "query " << t;
+    (expected ? seen : inferred) += 1;
+  }
+  EXPECT_GT(seen, 30) << inferred;
+  EXPECT_GT(inferred, 100) << seen;
 }
 
 TEST(PrepareCompletion, MeshesAndFusedCloudsAreNotCompleted) {

@@ -384,6 +384,7 @@ class Evaluator {
   Eigen::Matrix3Xd object_points_;               // finite points off the support plane
   std::vector<int> cluster_of_point_;            // per object point
   std::vector<std::uint8_t> object_observed_;    // per object point: seen by the sensor
+  std::vector<std::uint8_t> cell_has_inferred_;  // per occupied cell of grid_: holds a completed point
   bool has_inferred_points_ = false;
   bool all_round_approaches_ = false;  // PreparedScene::fused
   std::vector<int> cluster_of_input_;            // per input point (-1: table or not finite)
