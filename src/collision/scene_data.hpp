@@ -11,6 +11,7 @@
 #include <fcl/geometry/octree/octree.h>
 #include <fcl/math/bv/OBBRSS.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -105,6 +106,11 @@ bool ForEachPointInBox(const PointGrid& g, const OrientedBox& box, F&& f) {
   // Radius of a cell projected on each box axis.
   const Eigen::Matrix3d absR_T = R.cwiseAbs().transpose();
   const Eigen::Vector3d cell_r = e * absR_T.rowwise().sum();
+  // The point test's axis order: thinnest half extent first.
+  int order[3] = {0, 1, 2};
+  std::sort(order, order + 3, [&](int a, int b) { return h[a] < h[b]; });
+  const Eigen::Vector3d axis0 = R.col(order[0]), axis1 = R.col(order[1]), axis2 = R.col(order[2]);
+  const double h0 = h[order[0]], h1 = h[order[1]], h2 = h[order[2]];
   // Rounding slack of the tight boxes (they are rounded outwards already).
   const Eigen::Vector3d slack = Eigen::Vector3d::Constant(1e-9 * (1.0 + g.cell));
   for (int k = i0[2]; k <= i1[2]; ++k) {
@@ -133,10 +139,19 @@ bool ForEachPointInBox(const PointGrid& g, const OrientedBox& box, F&& f) {
           if ((q.cwiseAbs() - absR_T * th - h).maxCoeff() > 0.0) continue;
         }
         for (std::uint32_t p = b; p < en; ++p) {
-          const Eigen::Vector3d qp = R.transpose() * (g.points[p] - box.center);
-          if (std::abs(qp.x()) <= h.x() && std::abs(qp.y()) <= h.y() && std::abs(qp.z()) <= h.z()) {
-            if (!f(p, qp)) return false;
-          }
+          // The box's thinnest axis first: most points near a box miss it there.
+          const Eigen::Vector3d d = g.points[p] - box.center;
+          const double q0 = axis0.dot(d);
+          if (!(std::abs(q0) <= h0)) continue;
+          const double q1 = axis1.dot(d);
+          if (!(std::abs(q1) <= h1)) continue;
+          const double q2 = axis2.dot(d);
+          if (!(std::abs(q2) <= h2)) continue;
+          Eigen::Vector3d qp;
+          qp[order[0]] = q0;
+          qp[order[1]] = q1;
+          qp[order[2]] = q2;
+          if (!f(p, qp)) return false;
         }
       }
     }

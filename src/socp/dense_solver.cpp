@@ -158,7 +158,7 @@ class Kernel {
     Resize(ex_, nr_);
     Resize(cx_, nr_);
     for (VecM* v : {&s_, &z_, &lam_, &w_, &rz_, &z1_, &z2_, &dz_, &ds_, &t1_, &t2_, &t3_, &ez_,
-                    &cz_, &d_s_, &sec_, &bz_})
+                    &cz_, &d_s_, &sec_, &bz_, &winv_})
       Resize(*v, m_);
     wg_.setZero(m_, nr_);
     r_.setZero(nr_, nr_);
@@ -266,9 +266,15 @@ class Kernel {
     if constexpr (V::SizeAtCompileTime == Eigen::Dynamic) v.resize(size);
   }
 
+  // W (or W^-1): the nonnegative rows by their scaling (or its reciprocal,
+  // kept by ComputeScaling), the second-order cones by their own rule.
   void ApplyW(const VecM& in, VecM& out, bool inverse) const {
+    const int l = cones_.nonnegative().size();
+    const double* scale = inverse ? winv_.data() : w_.data();
+    for (int i = 0; i < l; ++i) out[i] = in[i] * scale[i];
     const double* w = w_.data();
-    cones_.ForEachCone([&](const auto& k) { k.ApplyW(w, in.data(), out.data(), inverse); });
+    for (const internal::SecondOrderCone& k : cones_.second_order())
+      k.ApplyW(w, in.data(), out.data(), inverse);
   }
   void Jordan(const VecM& a, const VecM& b, VecM& out) const {
     cones_.ForEachCone([&](const auto& k) { k.JordanProduct(a.data(), b.data(), out.data()); });
@@ -297,6 +303,7 @@ class Kernel {
     cones_.ForEachCone([&](auto& k) {
       ok = ok && k.ComputeScaling(s_.data(), z_.data(), w_.data(), lam_.data());
     });
+    for (int i = 0; i < cones_.nonnegative().size(); ++i) winv_[i] = 1.0 / w_[i];
     return ok;
   }
 
@@ -418,7 +425,7 @@ class Kernel {
   VecM h_;
   double norm_c_, norm_h_;
   VecR u_, rx_, u1_, u2_, du_, t_nr_, ex_, cx_;
-  VecM s_, z_, lam_, w_, rz_, z1_, z2_, dz_, ds_, t1_, t2_, t3_, ez_, cz_, d_s_, sec_, bz_;
+  VecM s_, z_, lam_, w_, winv_, rz_, z1_, z2_, dz_, ds_, t1_, t2_, t3_, ez_, cz_, d_s_, sec_, bz_;
   double tau_ = 1.0, kappa_ = 1.0;
   MatMR wg_;  // W^-1 G
   MatS gs_;   // [wg; sqrt(delta) I], then its orthonormal factor
@@ -461,6 +468,8 @@ void DenseSolver::Impl::Reduce() {
   } else {
     if (n == 9 && p == 6) {
       FactorTransposed<9, 6>(A, Q, Rf, perm, rank);  // two soft-finger contacts
+    } else if (n == 9 && p == 7) {
+      FactorTransposed<9, 7>(A, Q, Rf, perm, rank);  // force closure, two soft fingers
     } else if (n == 7 && p == 6) {
       FactorTransposed<7, 6>(A, Q, Rf, perm, rank);  // two point contacts
     } else {
@@ -555,6 +564,8 @@ Result DenseSolver::Impl::Run() {
   const double nc = norm_c, nh = norm_h;
   if (nr == 3 && m == 14 && cones.second_order().size() == 2) {
     run(Kernel<3, 14>(cones, Gr, cr, hr, nc, nh, st, it));  // two soft-finger contacts
+  } else if (nr == 2 && m == 12) {
+    run(Kernel<2, 12>(cones, Gr, cr, hr, nc, nh, st, it));  // force closure, two soft fingers
   } else if (nr == 3 && m == 12) {
     run(Kernel<3, 12>(cones, Gr, cr, hr, nc, nh, st, it));
   } else if (nr == 1 && m == 8) {
