@@ -481,7 +481,9 @@ TEST(CrossCheck, RequiredForceAndEpsilonMatchPython) {
 TEST(Workspace, ReuseGivesTheSameAnswersAndSkipsSetups) {
   std::mt19937 rng(9);
   std::uniform_real_distribution<double> jitter(-0.2, 0.2);
-  MetricsWorkspace reuse;
+  MetricsWorkspace::Options sparse_reuse;  // the sparse Solver's Update path
+  sparse_reuse.dense_max_variables = 0;
+  MetricsWorkspace reuse(sparse_reuse);
   MetricsWorkspace fresh(MetricsWorkspace::Options{false, {}});
   const int kGrasps = 10;
   for (int i = 0; i < kGrasps; ++i) {
@@ -513,7 +515,9 @@ TEST(Workspace, KeptProblemsGiveTheAnswersOfFreshBuilds) {
   const ContactModelType types[] = {ContactModelType::kPointFriction, ContactModelType::kSoftFinger,
                                     ContactModelType::kEllipticSoftFinger,
                                     ContactModelType::kFrictionless};
-  MetricsWorkspace reuse;
+  MetricsWorkspace::Options sparse_reuse;  // the sparse Solver's Update path
+  sparse_reuse.dense_max_variables = 0;
+  MetricsWorkspace reuse(sparse_reuse);
   MetricsWorkspace fresh(MetricsWorkspace::Options{false, {}});
   const int kGrasps = 48;
   int solved = 0, range_infeasible = 0, rank_deficient = 0;
@@ -600,18 +604,18 @@ TEST(Workspace, KeptProblemsGiveTheAnswersOfFreshBuilds) {
   EXPECT_EQ(fresh.updates(), 0);
 }
 
-// Two-contact grasps of every model through the dense solver (the robust
-// path's setting) agree with the sparse solver within the solvers' tolerance:
+// Two-contact grasps of every model through the dense solver (the default)
+// agree with the sparse solver within the solvers' tolerance:
 // the same verdicts, the same required force to 1e-6 relative.
 TEST(Workspace, DenseSolverGivesTheSparseSolversVerdicts) {
   std::mt19937 rng(20261218);
   std::normal_distribution<double> gauss;
   const ContactModelType types[] = {ContactModelType::kPointFriction, ContactModelType::kSoftFinger,
                                     ContactModelType::kEllipticSoftFinger};
-  MetricsWorkspace::Options dense_options;
-  dense_options.dense_max_variables = 12;
-  MetricsWorkspace dense(dense_options);
-  MetricsWorkspace sparse;
+  MetricsWorkspace dense;  // the default: two-contact SOCPs to DenseSolver
+  MetricsWorkspace::Options sparse_options;
+  sparse_options.dense_max_variables = 0;
+  MetricsWorkspace sparse(sparse_options);
   int solved = 0, infeasible = 0;
   for (int g = 0; g < 90; ++g) {
     GraspInput in;

@@ -163,12 +163,12 @@ class MetricsWorkspace {
     bool reuse_solvers = true;
     socp::Settings solver_settings;
     /// Kept problems with at most this many variables (two contacts of any
-    /// model: 7 to 9; 12 takes them all) go to socp::DenseSolver first, which
-    /// is faster on them; a result it neither solved nor proved infeasible is
-    /// solved again by socp::Solver. The answers agree with Solver's within
-    /// the tolerances, not bit for bit. 0 (default): Solver only. Needs
-    /// reuse_solvers. The robust evaluation's workspace sets 12.
-    int dense_max_variables = 0;
+    /// model: 7 to 9; 12, the default, takes them all) go to
+    /// socp::DenseSolver first, which is faster on them; a result it neither
+    /// solved nor proved infeasible is solved again by socp::Solver. The
+    /// answers agree with Solver's within the tolerances, not bit for bit.
+    /// 0: Solver only. Needs reuse_solvers.
+    int dense_max_variables = 12;
   };
   MetricsWorkspace();
   explicit MetricsWorkspace(Options options);

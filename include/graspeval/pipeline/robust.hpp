@@ -75,8 +75,7 @@ struct RobustOptions {
 /// workspace and the kept SOCPs). Never share one between threads running at
 /// the same time.
 struct RobustWorkspace {
-  /// Two-contact SOCPs go to socp::DenseSolver (dense_max_variables 12).
-  RobustWorkspace() : metrics_ws(DefaultMetrics()) {}
+  RobustWorkspace() = default;
   /// metrics.reuse_solvers = false gives a fresh solver Setup for every SOCP
   /// (for measuring the reuse).
   explicit RobustWorkspace(const mechanics::MetricsWorkspace::Options& metrics)
@@ -85,12 +84,6 @@ struct RobustWorkspace {
   mechanics::MetricsWorkspace metrics_ws;
   mechanics::GraspInput input;  // reused per sample
   std::vector<double> forces;   // per sample
-
-  static mechanics::MetricsWorkspace::Options DefaultMetrics() {
-    mechanics::MetricsWorkspace::Options o;
-    o.dense_max_variables = 12;
-    return o;
-  }
 };
 
 /// The robust estimate of one grasp: `nominal` is the Evaluator's result for
