@@ -47,6 +47,7 @@ void RunScores(benchmark::State& state, int fingers, ContactModelType type) {
   const std::vector<GraspInput> grasps = MakeGrasps(fingers, type, 12345);
   MetricsWorkspace::Options options;
   options.reuse_solvers = state.range(0) != 0;
+  options.dense_max_variables = state.range(0) == 2 ? 12 : 0;
   MetricsWorkspace workspace(options);
   const MetricSelection metrics = MetricSelection::AllThatApply(fingers);
   size_t i = 0;
@@ -63,6 +64,7 @@ void RunSocpOnly(benchmark::State& state, int fingers, ContactModelType type) {
   const std::vector<GraspInput> grasps = MakeGrasps(fingers, type, 12345);
   MetricsWorkspace::Options options;
   options.reuse_solvers = state.range(0) != 0;
+  options.dense_max_variables = state.range(0) == 2 ? 12 : 0;
   MetricsWorkspace workspace(options);
   size_t i = 0;
   for (auto _ : state) {
@@ -114,12 +116,14 @@ void BM_Mechanics_Epsilon_FourFingerPoint(benchmark::State& state) {
 
 }  // namespace
 
-// Arg: 1 = solver reuse on (MetricsWorkspace updates), 0 = fresh setup every solve.
-BENCHMARK(BM_Mechanics_AllScores_TwoFingerSoft)->ArgName("reuse")->Arg(1)->Arg(0);
-BENCHMARK(BM_Mechanics_AllScores_FourFingerPoint)->ArgName("reuse")->Arg(1)->Arg(0);
-BENCHMARK(BM_Mechanics_AllScores_FourFingerSoft)->ArgName("reuse")->Arg(1)->Arg(0);
-BENCHMARK(BM_Mechanics_RequiredForce_TwoFingerSoft)->ArgName("reuse")->Arg(1)->Arg(0);
-BENCHMARK(BM_Mechanics_RequiredForce_FourFingerPoint)->ArgName("reuse")->Arg(1)->Arg(0);
+// Arg: 2 = the default (two-contact SOCPs to DenseSolver, the rest kept sparse
+// solvers), 1 = sparse solver reuse (MetricsWorkspace updates), 0 = fresh setup
+// every solve.
+BENCHMARK(BM_Mechanics_AllScores_TwoFingerSoft)->ArgName("reuse")->Arg(2)->Arg(1)->Arg(0);
+BENCHMARK(BM_Mechanics_AllScores_FourFingerPoint)->ArgName("reuse")->Arg(2)->Arg(1)->Arg(0);
+BENCHMARK(BM_Mechanics_AllScores_FourFingerSoft)->ArgName("reuse")->Arg(2)->Arg(1)->Arg(0);
+BENCHMARK(BM_Mechanics_RequiredForce_TwoFingerSoft)->ArgName("reuse")->Arg(2)->Arg(1)->Arg(0);
+BENCHMARK(BM_Mechanics_RequiredForce_FourFingerPoint)->ArgName("reuse")->Arg(2)->Arg(1)->Arg(0);
 BENCHMARK(BM_Mechanics_RawUpdateSolve_TwoFingerSoft);
 BENCHMARK(BM_Mechanics_RawUpdateSolve_FourFingerPoint);
 BENCHMARK(BM_Mechanics_Epsilon_FourFingerPoint);

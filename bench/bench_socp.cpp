@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "graspeval/socp/cbf.hpp"
+#include "graspeval/socp/dense_solver.hpp"
 #include "graspeval/socp/solver.hpp"
 #include "socp/socp_grasp_problems.hpp"
 
@@ -127,6 +128,42 @@ BENCHMARK(BM_RequiredForceFamily)
     ->Args({4, 1})
     ->Args({8, 1})
     ->Args({16, 0})
+    ->Iterations(kFamilySize * kFamilyRuns * kFamilyRounds)
+    ->Unit(benchmark::kMicrosecond);
+
+// The same families through socp::DenseSolver (set up once per member, then
+// Solve; and Update + Solve, one solver for the family, as the metrics use it).
+void BM_DenseRequiredForceFamily(benchmark::State& state) {
+  const int contacts = static_cast<int>(state.range(0));
+  const bool update = state.range(1) != 0;
+  const std::vector<Problem> family = graspeval::socp::test::RequiredForceFamily(contacts, true, kFamilySize);
+  std::vector<graspeval::socp::DenseSolver> solvers(update ? 1 : kFamilySize);
+  for (size_t i = 0; i < solvers.size(); ++i) solvers[i].Setup(family[i]);
+  std::vector<int> iterations(kFamilySize, 0);
+  std::vector<char> unsolved(kFamilySize, 0);
+  int next = 0, runs = 0;
+  for (auto _ : state) {
+    graspeval::socp::DenseSolver& solver = solvers[update ? 0 : static_cast<size_t>(next)];
+    if (update) solver.Update(family[static_cast<size_t>(next)]);
+    const graspeval::socp::Result r = solver.Solve();
+    benchmark::DoNotOptimize(r.primal_objective);
+    iterations[static_cast<size_t>(next)] = r.iterations;
+    unsolved[static_cast<size_t>(next)] = r.status != graspeval::socp::Status::kSolved;
+    if (++runs == kFamilyRuns) {
+      runs = 0;
+      next = (next + 1) % kFamilySize;
+    }
+  }
+  double mean = 0.0;
+  for (int it : iterations) mean += it;
+  state.counters["mean_iterations"] = mean / kFamilySize;
+  state.counters["unsolved"] = std::count(unsolved.begin(), unsolved.end(), 1);
+}
+BENCHMARK(BM_DenseRequiredForceFamily)
+    ->ArgNames({"contacts", "update"})
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Args({4, 0})
     ->Iterations(kFamilySize * kFamilyRuns * kFamilyRounds)
     ->Unit(benchmark::kMicrosecond);
 
