@@ -605,8 +605,8 @@ TEST(Workspace, KeptProblemsGiveTheAnswersOfFreshBuilds) {
 }
 
 // Two-contact grasps of every model through the dense solver (the default)
-// agree with the sparse solver within the solvers' tolerance:
-// the same verdicts, the same required force to 1e-6 relative.
+// agree with the sparse solver within the solvers' tolerance: the same
+// verdicts, the same required force and force-closure margin to 1e-6 relative.
 TEST(Workspace, DenseSolverGivesTheSparseSolversVerdicts) {
   std::mt19937 rng(20261218);
   std::normal_distribution<double> gauss;
@@ -616,7 +616,7 @@ TEST(Workspace, DenseSolverGivesTheSparseSolversVerdicts) {
   MetricsWorkspace::Options sparse_options;
   sparse_options.dense_max_variables = 0;
   MetricsWorkspace sparse(sparse_options);
-  int solved = 0, infeasible = 0;
+  int solved = 0, infeasible = 0, force_closure = 0;
   for (int g = 0; g < 90; ++g) {
     GraspInput in;
     in.model.type = types[g % 3];
@@ -631,6 +631,16 @@ TEST(Workspace, DenseSolverGivesTheSparseSolversVerdicts) {
     }
     const ExternalWrench w = Gravity(0.2 + 0.05 * (g % 7));
     SCOPED_TRACE("grasp " + std::to_string(g) + " " + std::string(ToString(in.model.type)));
+    const ForceClosureResult fa = EvaluateForceClosure(in, &dense);
+    const ForceClosureResult fb = EvaluateForceClosure(in, &sparse);
+    EXPECT_EQ(fa.value, fb.value);
+    EXPECT_EQ(fa.rank, fb.rank);
+    if (std::isfinite(fb.margin)) {
+      EXPECT_NEAR(fa.margin, fb.margin, 1e-6 * (1.0 + std::abs(fb.margin)));
+    } else {
+      EXPECT_EQ(std::isnan(fa.margin), std::isnan(fb.margin));
+    }
+    force_closure += fa.value;
     const RequiredForceResult a = EvaluateRequiredForce(in, w, &dense);
     const RequiredForceResult b = EvaluateRequiredForce(in, w, &sparse);
     ASSERT_EQ(a.status, b.status);
@@ -646,6 +656,8 @@ TEST(Workspace, DenseSolverGivesTheSparseSolversVerdicts) {
   }
   EXPECT_GT(solved, 20);
   EXPECT_GT(infeasible, 5);
+  EXPECT_GT(force_closure, 10);
+  EXPECT_LT(force_closure, 85);
   EXPECT_GT(dense.dense_solves(), solved);  // the infeasible ones the SOCP proved too
   EXPECT_LE(dense.dense_fallbacks(), dense.dense_solves() / 20);
   EXPECT_EQ(sparse.dense_solves(), 0);
