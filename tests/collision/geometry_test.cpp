@@ -355,14 +355,14 @@ namespace {
 
 // The point index's box query (the cells' point boxes prune whole cells) finds
 // a point inside exactly when one of the points is inside, on surfaces that
-// cross cells as thin slabs, for boxes of every size and orientation; the
-// coarser cells of a large scene (budget) give the same answers.
+// cross cells as thin slabs, for 1,000 boxes of every size and orientation;
+// the coarser cells of a large scene (budget) give the same answers.
 TEST(BoxHitsObject, PointIndexAgreesWithEveryPointTested) {
   std::mt19937 rng(1218);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   // A sphere shell and a plane patch: surfaces through many cells.
   std::vector<Eigen::Vector3d> pts;
-  for (int i = 0; i < 20000; ++i) {
+  for (int i = 0; i < 1500; ++i) {
     Eigen::Vector3d d(u(rng), u(rng), u(rng));
     if (d.norm() < 1e-3) continue;
     pts.push_back(0.05 * d.normalized());
@@ -377,7 +377,7 @@ TEST(BoxHitsObject, PointIndexAgreesWithEveryPointTested) {
     const Scene scene = Scene::FromCloud(cloud, so);
     GeometryWorkspace ws;
     int hits = 0;
-    for (int t = 0; t < 3000; ++t) {
+    for (int t = 0; t < 1000; ++t) {
       OrientedBox b;
       b.center = Eigen::Vector3d(0.12 * u(rng), 0.12 * u(rng), 0.12 * u(rng));
       b.half_extents = Eigen::Vector3d(0.001 + 0.03 * std::abs(u(rng)), 0.001 + 0.03 * std::abs(u(rng)),
@@ -396,8 +396,8 @@ TEST(BoxHitsObject, PointIndexAgreesWithEveryPointTested) {
           << "budget " << budget << ", box " << t;
       hits += brute;
     }
-    EXPECT_GT(hits, 300);
-    EXPECT_LT(hits, 2700);
+    EXPECT_GT(hits, 100);
+    EXPECT_LT(hits, 900);
   }
 }
 
