@@ -324,17 +324,11 @@ bool Evaluator::IsObserved(const Eigen::Vector3d& p_B) const {
   if (!has_inferred_points_) return true;
   // No completed point in the 27 cells the nearest-point search visits: the
   // nearest point, if any, was seen.
-  if (grid_ && p_B.allFinite()) {
-    const auto c = grid_->CellOf(p_B);
-    bool inferred_near = false;
-    for (int dx = -1; dx <= 1 && !inferred_near; ++dx)
-      for (int dy = -1; dy <= 1 && !inferred_near; ++dy)
-        for (int dz = -1; dz <= 1 && !inferred_near; ++dz) {
-          const std::int64_t id = grid_->Lookup(c.x() + dx, c.y() + dy, c.z() + dz);
-          inferred_near = id >= 0 && cell_has_inferred_[static_cast<size_t>(id)] != 0;
-        }
-    if (!inferred_near) return true;
-  }
+  if (grid_ && p_B.allFinite() &&
+      grid_->ForEachNearCell(grid_->CellOf(p_B), [&](std::int64_t cell) {
+        return cell_has_inferred_[static_cast<size_t>(cell)] == 0;
+      }))
+    return true;
   const int j = NearestObjectPoint(p_B);
   return j < 0 || object_observed_[static_cast<size_t>(j)] != 0;
 }

@@ -8,10 +8,6 @@
 
 namespace graspeval::socp::internal {
 
-namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
-}  // namespace
-
 // ---- The product cone ---------------------------------------------------------
 
 void ConeSet::Build(const Cones& cones) {
@@ -43,41 +39,9 @@ void ConeSet::ApplyW(const Eigen::VectorXd& in, Eigen::VectorXd& out, bool inver
   ForEachCone([&](const auto& c) { c.ApplyW(wbar_.data(), in.data(), out.data(), inverse); });
 }
 
-void ConeSet::JordanProduct(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
-                            Eigen::VectorXd& out) const {
-  ForEachCone([&](const auto& c) { c.JordanProduct(a.data(), b.data(), out.data()); });
-}
-
-void ConeSet::JordanDivide(const Eigen::VectorXd& lam, const Eigen::VectorXd& r,
-                           Eigen::VectorXd& out) const {
-  ForEachCone([&](const auto& c) { c.JordanDivide(lam.data(), r.data(), out.data()); });
-}
-
 void ConeSet::BoxCorrection(const Eigen::VectorXd& v, double lo, double hi,
                             Eigen::VectorXd& out) const {
   ForEachCone([&](const auto& c) { c.BoxCorrection(v.data(), lo, hi, out.data()); });
-}
-
-double ConeSet::MinEigen(const Eigen::VectorXd& v) const {
-  double mn = kInf;
-  ForEachCone([&](const auto& c) { mn = std::min(mn, c.MinEigen(v.data())); });
-  return mn;
-}
-
-void ConeSet::AddIdentity(Eigen::VectorXd& v, double alpha) const {
-  ForEachCone([&](const auto& c) { c.AddIdentity(v.data(), alpha); });
-}
-
-double ConeSet::MaxStep(const Eigen::VectorXd& v, const Eigen::VectorXd& dv) const {
-  double a = kInf;
-  ForEachCone([&](const auto& c) { a = std::min(a, c.MaxStep(v.data(), dv.data())); });
-  return a;
-}
-
-void ConeSet::ShiftIntoInterior(Eigen::VectorXd& v, double margin) const {
-  const double mn = MinEigen(v);
-  const double scale = std::max(1.0, v.size() == 0 ? 0.0 : v.lpNorm<Eigen::Infinity>());
-  if (dimension_ > 0 && !(mn >= margin * scale)) AddIdentity(v, 1.0 - mn);
 }
 
 void ConeSet::UniformWithinCones(Eigen::VectorXd& v) const {

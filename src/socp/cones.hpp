@@ -128,22 +128,49 @@ class ConeSet {
   const Eigen::VectorXd& wbar() const { return wbar_; }
   /// out = W in (or W^{-1} in); in and out must not alias.
   void ApplyW(const Eigen::VectorXd& in, Eigen::VectorXd& out, bool inverse) const;
-  void JordanProduct(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
-                     Eigen::VectorXd& out) const;
-  void JordanDivide(const Eigen::VectorXd& lam, const Eigen::VectorXd& r,
-                    Eigen::VectorXd& out) const;
+  // The operations below take any Eigen vectors of dimension() entries
+  // (VectorXd in Solver, fixed-size vectors in DenseSolver's kernels); inline,
+  // so that a fixed-size caller pays no call per cone set.
+  template <typename A, typename B, typename O>
+  void JordanProduct(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b,
+                     Eigen::MatrixBase<O>& out) const {
+    ForEachCone([&](const auto& c) { c.JordanProduct(a.derived().data(), b.derived().data(), out.derived().data()); });
+  }
+  template <typename L, typename R, typename O>
+  void JordanDivide(const Eigen::MatrixBase<L>& lam, const Eigen::MatrixBase<R>& r,
+                    Eigen::MatrixBase<O>& out) const {
+    ForEachCone([&](const auto& c) { c.JordanDivide(lam.derived().data(), r.derived().data(), out.derived().data()); });
+  }
   /// out = (the eigenvalues of v, per cone, moved into [lo, hi], each by at
   /// most hi downwards) - v.
   void BoxCorrection(const Eigen::VectorXd& v, double lo, double hi, Eigen::VectorXd& out) const;
-  double MinEigen(const Eigen::VectorXd& v) const;
+  template <typename V>
+  double MinEigen(const Eigen::MatrixBase<V>& v) const {
+    double mn = std::numeric_limits<double>::infinity();
+    ForEachCone([&](const auto& c) { mn = std::min(mn, c.MinEigen(v.derived().data())); });
+    return mn;
+  }
   /// v += alpha e, e the identity of K.
-  void AddIdentity(Eigen::VectorXd& v, double alpha) const;
+  template <typename V>
+  void AddIdentity(Eigen::MatrixBase<V>& v, double alpha) const {
+    ForEachCone([&](const auto& c) { c.AddIdentity(v.derived().data(), alpha); });
+  }
   /// Max step alpha >= 0 keeping v + alpha dv in K (v inside); +inf if none.
-  double MaxStep(const Eigen::VectorXd& v, const Eigen::VectorXd& dv) const;
+  template <typename V, typename D>
+  double MaxStep(const Eigen::MatrixBase<V>& v, const Eigen::MatrixBase<D>& dv) const {
+    double a = std::numeric_limits<double>::infinity();
+    ForEachCone([&](const auto& c) { a = std::min(a, c.MaxStep(v.derived().data(), dv.derived().data())); });
+    return a;
+  }
   /// Moves v into the interior of K (v += (1 - min eigenvalue) e) unless it is
   /// inside by a relative margin: a point barely inside would start with an
   /// extremely ill-conditioned scaling.
-  void ShiftIntoInterior(Eigen::VectorXd& v, double margin) const;
+  template <typename V>
+  void ShiftIntoInterior(Eigen::MatrixBase<V>& v, double margin) const {
+    const double mn = MinEigen(v);
+    const double scale = std::max(1.0, v.size() == 0 ? 0.0 : v.template lpNorm<Eigen::Infinity>());
+    if (dimension_ > 0 && !(mn >= margin * scale)) AddIdentity(v, 1.0 - mn);
+  }
   /// Replaces the entries of each second-order cone by their maximum.
   void UniformWithinCones(Eigen::VectorXd& v) const;
 

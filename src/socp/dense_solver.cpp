@@ -57,7 +57,7 @@ void ToDense(const SparseMatrix& s, MatrixXd& d) {
 // The reduced problem's iterate, scaled by tau as the embedding holds it.
 struct Iterate {
   VectorXd u, s, z;
-  double tau = 1.0, kappa = 1.0;
+  double tau = 1.0;
 };
 
 // A' P = Q R by Householder QR with column pivoting, fixed-size for the
@@ -220,7 +220,7 @@ class Kernel {
       KktSolve(t_nr_, h_, u1_, z1_);
       const double mu = (s_.dot(z_) + tau_ * kappa_) / (degree + 1);
       // Predictor: d_s = -lambda o lambda.
-      Jordan(lam_, lam_, d_s_);
+      cones_.JordanProduct(lam_, lam_, d_s_);
       d_s_ = -d_s_;
       double dtau = 0.0, dkappa = 0.0;
       if (!Direction(1.0, d_s_, -tau_ * kappa_, rt, dtau, dkappa))
@@ -230,10 +230,10 @@ class Kernel {
       // Corrector: d_s = -lambda o lambda - (W^-1 ds_a) o (W dz_a) + sigma mu e.
       ApplyW(ds_, t1_, true);
       ApplyW(dz_, t2_, false);
-      Jordan(t1_, t2_, sec_);
-      Jordan(lam_, lam_, d_s_);
+      cones_.JordanProduct(t1_, t2_, sec_);
+      cones_.JordanProduct(lam_, lam_, d_s_);
       d_s_ = -d_s_ - sec_;
-      cones_.ForEachCone([&](const auto& k) { k.AddIdentity(d_s_.data(), sigma * mu); });
+      cones_.AddIdentity(d_s_, sigma * mu);
       const double d_k = -tau_ * kappa_ - dtau * dkappa + sigma * mu;
       if (!Direction(1.0 - sigma, d_s_, d_k, rt, dtau, dkappa))
         return stop(Status::kNumericalError);
@@ -257,7 +257,6 @@ class Kernel {
     out_.s = s_;
     out_.z = z_;
     out_.tau = tau_;
-    out_.kappa = kappa_;
   }
 
  private:
@@ -275,28 +274,6 @@ class Kernel {
     const double* w = w_.data();
     for (const internal::SecondOrderCone& k : cones_.second_order())
       k.ApplyW(w, in.data(), out.data(), inverse);
-  }
-  void Jordan(const VecM& a, const VecM& b, VecM& out) const {
-    cones_.ForEachCone([&](const auto& k) { k.JordanProduct(a.data(), b.data(), out.data()); });
-  }
-  void JordanDiv(const VecM& lam, const VecM& r, VecM& out) const {
-    cones_.ForEachCone([&](const auto& k) { k.JordanDivide(lam.data(), r.data(), out.data()); });
-  }
-  double MinEigen(const VecM& v) const {
-    double mn = kInf;
-    cones_.ForEachCone([&](const auto& k) { mn = std::min(mn, k.MinEigen(v.data())); });
-    return mn;
-  }
-  double ConeStep(const VecM& v, const VecM& dv) const {
-    double a = kInf;
-    cones_.ForEachCone([&](const auto& k) { a = std::min(a, k.MaxStep(v.data(), dv.data())); });
-    return a;
-  }
-  void ShiftIntoInterior(VecM& v) const {
-    const double mn = MinEigen(v);
-    const double scale = std::max(1.0, v.template lpNorm<Eigen::Infinity>());
-    if (!(mn >= kInitialMargin * scale))
-      cones_.ForEachCone([&](const auto& k) { k.AddIdentity(v.data(), 1.0 - mn); });
   }
   bool ComputeScaling() {
     bool ok = true;
@@ -345,11 +322,11 @@ class Kernel {
     NormalSolve(u_);
     s_ = h_;
     s_.noalias() -= G_ * u_;
-    ShiftIntoInterior(s_);
+    cones_.ShiftIntoInterior(s_, kInitialMargin);
     t_nr_ = -c_;
     NormalSolve(t_nr_);
     z_.noalias() = G_ * t_nr_;
-    ShiftIntoInterior(z_);
+    cones_.ShiftIntoInterior(z_, kInitialMargin);
     tau_ = 1.0;
     kappa_ = 1.0;
     return s_.allFinite() && z_.allFinite();
@@ -392,7 +369,7 @@ class Kernel {
   }
   bool Direction(double eta, const VecM& d_s, double d_k, double rt, double& dtau, double& dkappa) {
     // bz = -eta rz - W (lambda \ d_s), kept in sec_ for ds below.
-    JordanDiv(lam_, d_s, t1_);
+    cones_.JordanDivide(lam_, d_s, t1_);
     ApplyW(t1_, sec_, false);
     bz_ = -eta * rz_ - sec_;
     t_nr_ = -eta * rx_;
@@ -410,7 +387,7 @@ class Kernel {
            ds_.allFinite();
   }
   double MaxStep(double dtau, double dkappa) const {
-    double a = std::min(ConeStep(s_, ds_), ConeStep(z_, dz_));
+    double a = std::min(cones_.MaxStep(s_, ds_), cones_.MaxStep(z_, dz_));
     if (dtau < 0.0) a = std::min(a, -tau_ / dtau);
     if (dkappa < 0.0) a = std::min(a, -kappa_ / dkappa);
     return a;

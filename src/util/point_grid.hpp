@@ -78,20 +78,26 @@ class PointGrid {
     }
     return c;
   }
-  /// The indexed points of a cell: [begin, end) into ids(); empty when none.
-  std::pair<int, int> Range(std::int64_t ix, std::int64_t iy, std::int64_t iz) const {
-    const std::int64_t c = Lookup(ix, iy, iz);
-    return c < 0 ? std::make_pair(0, 0) : CellRange(c);
-  }
   /// Calls f(input index) for every indexed point in the 27 cells around `c`.
   template <typename F>
   void ForEachNear(const Eigen::Matrix<std::int64_t, 3, 1>& c, F&& f) const {
+    ForEachNearCell(c, [&](std::int64_t cell) {
+      const auto [b, e] = CellRange(cell);
+      for (int k = b; k < e; ++k) f(ids_[std::size_t(k)]);
+      return true;
+    });
+  }
+  /// Calls f(cell index) for every occupied cell among the 27 around `c`, in
+  /// ForEachNear's order; f returns false to stop. False when it was stopped.
+  template <typename F>
+  bool ForEachNearCell(const Eigen::Matrix<std::int64_t, 3, 1>& c, F&& f) const {
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {
-          const auto [b, e] = Range(c.x() + dx, c.y() + dy, c.z() + dz);
-          for (int k = b; k < e; ++k) f(ids_[std::size_t(k)]);
+          const std::int64_t cell = Lookup(c.x() + dx, c.y() + dy, c.z() + dz);
+          if (cell >= 0 && !f(cell)) return false;
         }
+    return true;
   }
   /// Occupied cell `c` (0 <= c < num_cells(), in ascending linear key: z, then
   /// y, then x slowest to fastest): its coordinates and its points.
